@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rail_wear_ros.core.profiles import Profile, rail_profile
+from rail_wear_ros.core.profiles import Profile, get_profile, rail_profile
+from rail_wear_ros.core.vehicle import wheel_rail as wr
 from rail_wear_ros.core.vehicle import VehicleParameters
 from rail_wear_ros.core.vehicle.kernel import maxwell_rate
 from rail_wear_ros.core.vehicle.wheel_rail import N_DIAG, vehicle_contact_table, wheelset_contact
@@ -135,3 +136,31 @@ def test_yaw_damper_describing_function():
     # far beyond v0 the unloading force acts like Coulomb friction: c_eq -> 4 F0 / (pi V_a) + c2
     va = 0.5
     assert d.equivalent_damping(va) == pytest.approx(4 * d.unloading_force / (np.pi * va) + d.c2, rel=0.02)
+
+
+def test_table_slope_is_not_differenced_across_invalid_rows():
+    """dG/dy of a genuine row next to an INVALID_GAP placeholder is one-sided (the central
+    difference across the 1 m placeholder gave ~1e4 and stalled the implicit integrator)."""
+    from rail_wear_ros.core.vehicle.wheel_rail import _gradient_valid
+    s = np.linspace(0.0, 4e-4, 5)
+    g = np.array([1e-4, 2e-4, 4e-4, wr.INVALID_GAP, wr.INVALID_GAP])
+    d = _gradient_valid(g, s, g < 0.5)
+    np.testing.assert_allclose(d, [1.0, 1.5, 2.0, 0.0, 0.0])
+    lone = _gradient_valid(g, s, np.array([False, True, False, False, False]))
+    np.testing.assert_allclose(lone, 0.0)
+
+
+def test_designed_wheel_r300_runs_with_the_implicit_integrator():
+    """Regression (issue 5): OPT-CHN60 on the R300 station curve at 10 km/h sits where the flange-
+    face zone of the table ends; ROS2 stalled there (46 % rejected steps, killed after 60 s)."""
+    from pathlib import Path
+
+    from rail_wear_ros.core.vehicle import VehicleModel
+    from rail_wear_ros.io.vehicle_config import load_route
+    root = Path(__file__).resolve().parents[1]
+    route, ir = load_route(root / "config" / "track" / "r300_station.yaml")
+    m = VehicleModel(wheel=get_profile(str(root / "rail_wear_ros/data/designed/OPT-CHN60.csv"), "wheel"), rail="CHN60")
+    run = m.simulate(route, 10.0, s_start=12.0, dt_out=0.05, irregularities=ir, method="ros2")
+    assert run.stats["method"] == "ros2"
+    assert run.stats["steps"] < 5000 and run.stats["rejected"] < 0.1 * run.stats["steps"]
+    assert 8e-3 < run.stats["max_abs_wheelset_shift_m"] < 1.2e-2

@@ -84,6 +84,33 @@ class ContactTableVehicle:
         return np.interp(shift, self.shifts, r[:, 0] - r[:, 1])
 
 
+def _gradient_valid(values: np.ndarray, shifts: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """d(values)/d(shift) along axis 0 using only genuine rows: central differences inside a run of
+    valid rows, one-sided at its ends, 0 at isolated or invalid rows.  ``np.gradient`` over the whole
+    column differences a genuine row against the INVALID_GAP placeholder next to it (a slope of
+    ~1e4 at the edge of a flange-zone run, which made the contact damping jump and stalled the
+    implicit integrator on the designed wheel, issue 5)."""
+    v = np.asarray(values, float)
+    ok = np.asarray(valid, bool)
+    h = np.diff(shifts).reshape((-1,) + (1,) * (v.ndim - 1))
+    fwd = np.diff(v, axis=0) / h                           # slope between rows k and k+1
+    pair = ok[1:] & ok[:-1]
+    out = np.zeros_like(v)
+    has_l = np.zeros_like(ok)
+    has_r = np.zeros_like(ok)
+    has_l[1:] = pair
+    has_r[:-1] = pair
+    left = np.zeros_like(v)
+    right = np.zeros_like(v)
+    left[1:] = fwd
+    right[:-1] = fwd
+    both = has_l & has_r
+    out = np.where(both, 0.5 * (left + right), out)
+    out = np.where(has_l & ~has_r, left, out)
+    out = np.where(has_r & ~has_l, right, out)
+    return np.where(ok, out, 0.0)
+
+
 def _build_helper_table(wheel: Profile, rail: Profile, r0: float, flange_back: float, gauge: float,
                   inclination: float, youngs: float, poisson: float, b_floor: float,
                   shift_max: float, step: float) -> ContactTableVehicle:
@@ -130,7 +157,7 @@ def _build_helper_table(wheel: Profile, rail: Profile, r0: float, flange_back: f
     geff = gapv - z0[:, None, None] - roll[:, None, None] * eta
     data[..., F_GAPV] = gapv
     data[..., F_GEFF] = geff
-    data[..., F_DGDY] = np.gradient(geff, shifts, axis=0)
+    data[..., F_DGDY] = _gradient_valid(geff, shifts, valid)
     data[..., F_ETA] = eta
     data[..., F_ZETA] = zeta
     data[..., F_DELTA] = delta
@@ -142,8 +169,6 @@ def _build_helper_table(wheel: Profile, rail: Profile, r0: float, flange_back: f
         data[..., idx] = C[j]
     data[..., F_YW] = fld("y_wheel")
     data[..., F_YR] = fld("y_rail")
-    # invalid points: no dG/dy jumps into the force law
-    data[..., F_DGDY] = np.where(valid, data[..., F_DGDY], 0.0)
     r_nom = 0.5 * (r[i0, 0, 0] + r[i0, 1, 0])
     meta = dict(wheel=wheel.name, rail=rail.name, wheel_radius=r0, flange_back=flange_back, gauge=gauge,
                 rail_inclination=inclination, shift_max=shift_max, step=step, source="core.contact_geometry.solve_contact")
@@ -449,8 +474,7 @@ def _build_tread_table(wheel: Profile, rail: Profile, r0: float, flange_back: fl
             row[:, idx] = C[j]
         row[:, F_YW] = d["y_wheel"]
         row[:, F_YR] = d["y_rail"]
-        dg = np.gradient(geff, shifts)
-        row[:, F_DGDY] = np.where(valid, dg, 0.0)
+        row[:, F_DGDY] = _gradient_valid(geff, shifts, valid)
     r_nom = 0.5 * (data[i0, 0, 0, F_R] + data[i0, 1, 0, F_R])
     meta = dict(wheel=wheel.name, rail=rail.name, wheel_radius=r0, flange_back=flange_back, gauge=gauge,
                 rail_inclination=inclination, shift_max=shift_max, step=step, flange_zone_y=y_split,
