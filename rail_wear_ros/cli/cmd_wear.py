@@ -18,7 +18,11 @@ def register(subparsers) -> None:
                     "fields -> Archard/KTH or USFD T-gamma wear -> profile update, repeated with step control. "
                     "Rail: high/low rail at the curve positions of the traffic file (m from the transition "
                     "start) for the field replacement interval, then on to the gauge-corner limit (days_to_limit). "
-                    "Wheel: LMA over the mileages (Fig. 3) and repeated translation re-profiling (Fig. 4/24).")
+                    "Wheel: LMA over the mileages (Fig. 3) and repeated translation re-profiling (Fig. 4/24; "
+                    "policy wheel_duty.reprofiling_policy, default minimum_cut: the translation needing the "
+                    "shallowest radial cut). The JSON also gives k_scale_for_field_life (the wear-coefficient "
+                    "multiplier that would put the limit at the field interval) and, for Archard/KTH, where on "
+                    "the wear map the high-rail wear comes from.")
     p.add_argument("--route", required=True, metavar="FILE", help="track YAML (config/track/r300_station.yaml): ONE curve entry on ideal standard-gauge "
                         "track (tangent -> transition -> curve); several curves, irregularities, gauge_m != 1.435 "
                         "or per-segment speeds are rejected; the route's speed_kmh is not used (the traffic file's "
@@ -70,13 +74,29 @@ def run(args) -> int:
         wr = simulate_wheel_wear(route, cfg.traffic, wheel, rail, mileages_km=cfg.mileages_km, settings=st, max_steps=n)
         log(f"  wheel: {wr.steps} steps to {wr.mileage_km[-1]:.0f} km, {time.perf_counter() - t0:.1f} s")
         rp = simulate_reprofiling(route, cfg.traffic, wheel, rail, periods=cfg.reprofiling_periods, settings=st,
-                                  max_steps_per_period=n)
+                                  max_steps_per_period=n, policy=cfg.reprofiling_policy)
         dr_s, dr_c = delta_r_curves(wheel, rail)
         log(f"  re-profiling: {cfg.reprofiling_periods} periods, {time.perf_counter() - t0:.1f} s")
     doc = wear_io.summary_json(rr_, wr, rp, cfg.field_interval_days, at_field, cfg.mileages_km)
+    if rp is not None:
+        doc["reprofiling"]["min_flange_thickness_mm"] = cfg.min_flange_thickness * 1e3
+        doc["reprofiling"]["below_min_flange_thickness"] = [bool(c.flange_thickness_new < cfg.min_flange_thickness)
+                                                            for c in rp.cuts]
     doc["simulated_days"] = float(rr_.days[-1])
     doc["days_to_limit_extrapolated"] = _extrapolate_limit(rr_, meas, cfg.limit)
     doc["field_interval_reached"] = bool(reached_field)
+    # Archard and USFD are linear in k_scale and the step control is in depth, so the worn-profile
+    # sequence is the same for any k_scale and time scales as 1 / k_scale (test_wear_loop): the
+    # k_scale that would put the limit at the field replacement interval follows directly.
+    dl = doc["days_to_limit_extrapolated"]
+    doc["k_scale_for_field_life"] = (float(st.wear_material_rail.k_scale * dl / cfg.field_interval_days)
+                                     if dl is not None else None)
+    if "kth_regime_share_high_rail" in rr_.diagnostics:
+        sh = rr_.diagnostics["kth_regime_share_high_rail"]
+        doc["kth_regime_share_high_rail"] = {f"{x:g}": {k: float(v) for k, v in zip(("K1", "K2", "K3", "K4"), sh[j])}
+                                             for j, x in enumerate(rr_.positions)}
+        doc["max_sliding_velocity_high_rail_m_s"] = {
+            f"{x:g}": float(v) for x, v in zip(rr_.positions, rr_.diagnostics["max_sliding_velocity_high_rail"])}
     doc["model"] = st.model
     doc["high_rail_lateral_force_kn"] = {f"{x:g}": float(v / 1e3) for x, v in zip(rr_.positions, rr_.lateral_force_high)}
     doc["low_rail_lateral_force_kn"] = {f"{x:g}": float(v / 1e3) for x, v in zip(rr_.positions, rr_.lateral_force_low)}

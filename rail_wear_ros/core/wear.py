@@ -485,6 +485,23 @@ def strip_wear_depth(fields: PatchFields, speed, model="archard", material: Mate
     return dz.sum(axis=2)
 
 
+def kth_regime_volumes(fields: PatchFields, speed, material: Material = Material()):
+    """Archard/KTH worn volume per metre rolled split by the region of the wear map each element
+    falls in: (P, 4) for K1 (seizure, p > 0.8 H; only with ``kth.seizure``), K2 (v < v1), K3
+    (v1 <= v <= v2), K4 (v > v2), and the largest element sliding velocity |s| V (P,) m/s.
+    The columns sum to ``wear_volume_rate`` of the archard ``strip_wear_depth``."""
+    s = fields.slip
+    v = s * np.asarray(speed, float).reshape(-1, 1, 1) if np.ndim(speed) else s * float(speed)
+    m = material.kth
+    k = m.coefficient(fields.pressure, v, material.hardness) * material.k_scale
+    dz = k * fields.pressure * s * fields.dx[:, :, None] / material.hardness
+    seize = (fields.pressure > m.pressure_ratio * material.hardness) if m.seizure else np.zeros(s.shape, bool)
+    va = np.abs(v)
+    regions = (seize, ~seize & (va < m.v1), ~seize & (va >= m.v1) & (va <= m.v2), ~seize & (va > m.v2))
+    vol = np.stack([((dz * r).sum(axis=2) * fields.dy[:, None]).sum(axis=1) for r in regions], axis=1)
+    return vol, va.max(axis=(1, 2))
+
+
 def wear_volume_rate(fields: PatchFields, depth):
     """Worn volume per metre rolled (m^3/m = m^2) from strip depths (P, ny): sum(depth * dy)."""
     return (np.asarray(depth) * fields.dy[:, None]).sum(axis=1)

@@ -38,7 +38,7 @@ import numpy as np
 
 from .profiles import Profile
 from .profile_measures import CN_DATUM, RailWear, flange_thickness, head_width, reprofile_to_flange_thickness
-from .wear import Material as WearMaterial, strip_wear_depth
+from .wear import Material as WearMaterial, kth_regime_volumes, strip_wear_depth
 from . import wear_contact as wc
 
 G_ACC = 9.81
@@ -416,6 +416,24 @@ def _strip_wear(fields, states: wc.ContactStates, model, material: WearMaterial,
     return depth.reshape(C, 2, 4, ny), fields.eta.reshape(C, 2, 4, ny), fields.dy.reshape(C, 2, 4)
 
 
+def _kth_regimes_high_rail(fields, states: wc.ContactStates, material: WearMaterial, per_day, case_position, n_pos):
+    """Where on the KTH map the high-rail wear of the first step comes from, per position:
+    passage-weighted volume shares of K1..K4 and the largest element sliding velocity (m/s)."""
+    C = states.normal_force.shape[0]
+    vol, vmax = kth_regime_volumes(fields, np.repeat(states.speed, 8), material)
+    active = (states.normal_force > 50.0).reshape(-1)
+    vol = np.where(active[:, None], vol, 0.0).reshape(C, 2, 4, 4)[:, :, :2].sum(axis=(1, 2))    # high-rail points
+    vmax = np.where(active, vmax, 0.0).reshape(C, 2, 4)[:, :, :2].max(axis=(1, 2))
+    share = np.zeros((n_pos, 4))
+    vm = np.zeros(n_pos)
+    for p in range(n_pos):
+        sel = case_position == p
+        tot = (vol[sel] * per_day[sel, None]).sum(axis=0)
+        share[p] = tot / tot.sum() if tot.sum() > 0 else 0.0
+        vm[p] = vmax[sel].max() if sel.any() else 0.0
+    return {"kth_regime_share_high_rail": share, "max_sliding_velocity_high_rail": vm}
+
+
 def wheel_states_profiles(nominal: Profile, traffic: Traffic) -> list[Profile]:
     out = []
     for ws in traffic.wheel_states:
@@ -540,6 +558,8 @@ def simulate_rail_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pro
             lat_l0 = (lat[..., 1] * wgt).sum(axis=(0, 2, 3)) / wgt.sum(axis=(0, 2, 3))
             psi0 = (states.attack_angle[:, 0].reshape(2, P, S, W) * wgt).sum(axis=(0, 2, 3)) / wgt.sum(axis=(0, 2, 3))
             diag["initial_states"] = states
+            if st.model == "archard":
+                diag.update(_kth_regimes_high_rail(fields, states, st.wear_material_rail, per_day, P_, P))
         depth, eta, dy = _strip_wear(fields, states, st.model, st.wear_material_rail, st.usfd_mode)
         # accumulate per position: high rail gets points 0, 1; low rail points 2, 3
         acc_h = [ProfileWear(highs[p]) for p in range(P)]
@@ -729,25 +749,53 @@ def simulate_wheel_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pr
 @dataclass
 class ReprofilingResult:
     periods: list                 # [WheelWearResult] per re-profiling period
-    start_thickness: np.ndarray   # m, Sd at the start of each period (after re-profiling)
-    end_thickness: np.ndarray     # m, Sd at the end of each period
+    start_thickness: np.ndarray   # m, Sd at the start of each period (new, then after each re-profiling)
+    end_thickness: np.ndarray     # m, Sd of the worn wheel at the end of each period
     flange_wear: np.ndarray       # m, Sd lost by wear in each period
-    loss_at_reprofiling: np.ndarray   # m, cumulative loss vs nominal at new, 1st, 2nd, 3rd re-profiling
+    loss_at_reprofiling: np.ndarray   # m, cumulative Sd loss vs nominal: new, after the 1st, 2nd, ... re-profiling
     delta_r_flange: np.ndarray    # m, Delta r at the flange contact at the start of each period
     attack_angle: np.ndarray      # rad
     flange_force: np.ndarray      # N
+    cuts: list = field(default_factory=list)   # [core.reprofiling.ReprofilingCut] after each period
+    policy: str = "minimum_cut"
+
+    @property
+    def cut_loss(self) -> np.ndarray:
+        """m, Sd lost owing to re-profiling (worn Sd - new Sd) at each re-profiling."""
+        return np.array([c.cut_loss for c in self.cuts])
+
+    @property
+    def radial_cut(self) -> np.ndarray:
+        """m, tape-circle radius turned off at each re-profiling (diameter loss = 2 x)."""
+        return np.array([c.radial_cut for c in self.cuts])
+
+    @property
+    def translation(self) -> np.ndarray:
+        """m, translation of the standard profile toward the flange back at each re-profiling."""
+        return np.array([c.translation for c in self.cuts])
 
 
 def simulate_reprofiling(route: Route, traffic: Traffic, nominal: Profile, rail: Profile, periods: int = 3,
                          period_km: float | None = None, settings: LoopSettings = LoopSettings(),
-                         max_steps_per_period: int = 200, callback=None) -> ReprofilingResult:
+                         max_steps_per_period: int = 200, callback=None, policy: str = "minimum_cut") -> ReprofilingResult:
     """Repeated translation re-profiling (paper Fig. 4, Fig. 24): run ``period_km`` of wear, then
-    re-profile by translating the NOMINAL profile to the worn flange thickness (the flange is not
-    restored, the cut is minimal), and repeat."""
+    re-profile by translating the NOMINAL profile (core.reprofiling) and repeat.
+
+    ``policy``: ``minimum_cut`` (default) -- the translation that needs the shallowest radial cut for
+    the new surface to lie inside the worn wheel ("translation ... in order to reduce the cutting
+    output", paper section 2); the flange loses the wear of the period plus a cut loss.
+    ``matched_flange`` -- translate to the worn flange thickness at the datum (no cut loss; the
+    radial cut is then deeper where the flange root wore more than the face at the datum)."""
+    from .reprofiling import REPROFILING_POLICIES
+    if policy not in REPROFILING_POLICIES:
+        raise ValueError(f"re-profiling policy must be one of {sorted(REPROFILING_POLICIES)}, got {policy!r}")
+    if periods < 1:
+        raise ValueError(f"periods must be >= 1, got {periods}")
+    reprofile = REPROFILING_POLICIES[policy]
     pkm = traffic.reprofiling_period_km if period_km is None else period_km
     sd_nom = flange_thickness(nominal, CN_DATUM)
     start = nominal
-    res, s0, s1, dr, psi, ff = [], [], [], [], [], []
+    res, s0, s1, dr, psi, ff, cuts = [], [], [], [], [], [], []
     for i in range(periods):
         sd_start = flange_thickness_poly(start, CN_DATUM)
         r = simulate_wheel_wear(route, traffic, start, rail, mileages_km=(pkm,), settings=settings,
@@ -759,13 +807,14 @@ def simulate_reprofiling(route: Route, traffic: Traffic, nominal: Profile, rail:
         dr.append(r.delta_r_flange)
         psi.append(r.attack_angle)
         ff.append(r.flange_force)
-        sd_end = float(r.flange_thickness[-1])
-        start = nominal if sd_end >= sd_nom - 1e-5 else reprofile_to_flange_thickness(nominal, sd_end, CN_DATUM)
+        cut = reprofile(nominal, r.final, CN_DATUM)
+        cuts.append(cut)
+        start = cut.profile
     s0, s1 = np.array(s0), np.array(s1)
-    loss = np.concatenate([[0.0], sd_nom - s1])
+    loss = np.concatenate([[0.0], [sd_nom - c.flange_thickness_new for c in cuts]])
     return ReprofilingResult(periods=res, start_thickness=s0, end_thickness=s1, flange_wear=s0 - s1,
                              loss_at_reprofiling=loss, delta_r_flange=np.array(dr), attack_angle=np.array(psi),
-                             flange_force=np.array(ff))
+                             flange_force=np.array(ff), cuts=cuts, policy=policy)
 
 
 def delta_r_curves(nominal: Profile, rail: Profile, thicknesses=(0.032, 0.030, 0.028),

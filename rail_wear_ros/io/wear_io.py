@@ -36,6 +36,8 @@ class WearConfig:
     wheel_profile: str
     rail_profile: str
     raw: dict = field(default_factory=dict)
+    reprofiling_policy: str = "minimum_cut"       # core.reprofiling.REPROFILING_POLICIES
+    min_flange_thickness: float = 0.022           # m, flagged when a re-profiled flange is thinner
 
 
 def _get(d, key, where, kind=float, default=None, required=True):
@@ -67,7 +69,8 @@ WEAR_KEYS = {
     "traffic": frozenset({"trains_per_day", "cars_per_train", "axles_per_car", "friction", "speeds", "wheel_states"}),
     "traffic.speeds": frozenset({"speed_kmh", "fraction"}),
     "traffic.wheel_states": frozenset({"name", "flange_thickness_mm", "fraction"}),
-    "wheel_duty": frozenset({"sharp_curve_m_per_1000km", "reprofiling_period_km", "mileages_km", "reprofiling_periods"}),
+    "wheel_duty": frozenset({"sharp_curve_m_per_1000km", "reprofiling_period_km", "mileages_km", "reprofiling_periods",
+                             "reprofiling_policy", "min_flange_thickness_mm"}),
     "materials": frozenset({"model", "usfd_discontinuity", "rail", "wheel", "kth"}),
     "materials.body": frozenset({"hardness_hb", "density_kg_m3", "k_scale"}),
     "materials.kth": frozenset({"k1", "k2", "k3", "k4", "v1_m_s", "v2_m_s", "pressure_ratio", "seizure"}),
@@ -202,6 +205,13 @@ def load_wear_config(path) -> WearConfig:
     pos = fr.get("positions_m", [0, 6, 12, 18, 24, 30])
     if not isinstance(pos, list) or not pos:
         raise WearConfigError(f"{w}.positions_m must be a non-empty list")
+    from rail_wear_ros.core.reprofiling import REPROFILING_POLICIES
+    policy = _get(duty, "reprofiling_policy", f"{f}: wheel_duty", str, default="minimum_cut")
+    if policy not in REPROFILING_POLICIES:
+        raise WearConfigError(f"{f}: wheel_duty.reprofiling_policy: {policy!r} is not one of {sorted(REPROFILING_POLICIES)}")
+    sd_min = _get(duty, "min_flange_thickness_mm", f"{f}: wheel_duty", default=22.0)
+    if not 15.0 <= sd_min <= 34.0:
+        raise WearConfigError(f"{f}: wheel_duty.min_flange_thickness_mm: {sd_min} mm outside 15-34 mm")
     mil = duty.get("mileages_km", [70000.0, 140000.0, 200000.0])
     if not isinstance(mil, list) or not mil:
         raise WearConfigError(f"{f}: wheel_duty.mileages_km must be a non-empty list")
@@ -213,7 +223,7 @@ def load_wear_config(path) -> WearConfig:
                       mileages_km=tuple(float(x) for x in mil),
                       reprofiling_periods=int(_get(duty, "reprofiling_periods", f"{f}: wheel_duty", int, default=3)),
                       wheel_profile=str(lp.get("wheel_profile", "LMA")), rail_profile=str(lp.get("rail_profile", "CHN60")),
-                      raw=d)
+                      raw=d, reprofiling_policy=policy, min_flange_thickness=sd_min * 1e-3)
 
 
 def load_route(path) -> Route:
@@ -366,11 +376,20 @@ def plot_reprofiling(reprofiling, dr_shifts, dr_curves, path):
     re-profiled wheels)."""
     plt = _mpl()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+    loss = reprofiling.loss_at_reprofiling * 1e3
     labels = ["New profile"] + [f"{['First', 'Second', 'Third', 'Fourth', 'Fifth'][i]} re-profiling"
-                                for i in range(len(reprofiling.loss_at_reprofiling) - 1)]
-    ax.bar(range(len(labels)), reprofiling.loss_at_reprofiling * 1e3, color="tab:blue")
-    for i, v in enumerate(reprofiling.loss_at_reprofiling * 1e3):
+                                for i in range(len(loss) - 1)]
+    # cumulative loss = sum of (wear in the period + loss owing to re-profiling) of the periods before
+    wear = np.concatenate([[0.0], reprofiling.flange_wear * 1e3])
+    cut = np.concatenate([[0.0], reprofiling.cut_loss * 1e3]) if reprofiling.cuts else np.zeros_like(wear)
+    below = loss - wear - cut
+    x = np.arange(len(labels))
+    ax.bar(x, below, color="0.75", label="earlier periods")
+    ax.bar(x, wear, bottom=below, color="tab:blue", label="flange wear in the period")
+    ax.bar(x, cut, bottom=below + wear, color="tab:orange", label="loss owing to re-profiling")
+    for i, v in enumerate(loss):
         ax.text(i, v, f"{v:.2f}", ha="center", va="bottom", fontsize=8)
+    ax.legend(fontsize=7, loc="upper left", title=f"policy: {getattr(reprofiling, 'policy', '')}", title_fontsize=7)
     ax.set_xticks(range(len(labels)))
     ax.set_xticklabels(labels, fontsize=8)
     ax.set_ylabel("flange thickness loss (mm)")
@@ -432,6 +451,13 @@ def summary_json(rail_result, wheel_result, reprofiling, field_days, day_value, 
     if reprofiling is not None:
         out["flange_thickness_loss_at_reprofiling_mm"] = [float(v * 1e3) for v in reprofiling.loss_at_reprofiling]
         out["flange_wear_per_period_mm"] = [float(v * 1e3) for v in reprofiling.flange_wear]
+        out["reprofiling"] = {
+            "policy": reprofiling.policy,
+            "flange_thickness_loss_owing_to_reprofiling_mm": [float(v * 1e3) for v in reprofiling.cut_loss],
+            "radial_cut_mm": [float(v * 1e3) for v in reprofiling.radial_cut],
+            "translation_mm": [float(v * 1e3) for v in reprofiling.translation],
+            "flange_thickness_after_reprofiling_mm": [float(c.flange_thickness_new * 1e3) for c in reprofiling.cuts],
+            "flange_thickness_end_of_period_mm": [float(v * 1e3) for v in reprofiling.end_thickness]}
     return out
 
 
