@@ -15,6 +15,26 @@ sample to sample, continuing from the previous state, with the states between tw
 published on the ``output_rate`` grid of sim time (:class:`CoreTimeDomain`, stepping by
 core.vehicle.stepping). Both give the same message contents.
 
+Body states (VehicleState.bodies, both solvers): ``car_body``, ``bogie_1``, ``bogie_2``,
+``wheelset_1`` ... ``wheelset_4`` (BodyState.msg names; the 8 axle-box arms, one pitch DOF each,
+are not published), taken from the model's state vector: displacements and rates of each body
+relative to its nominal position in its own DESIGN-line track frame at its chainage (lateral +
+left, vertical + up, the core's states; the springs' static deflection is in the nominal
+position; a wheelset's WheelsetState.lateral_displacement is relative to the irregular track
+instead). For a wheelset ``pitch`` / ``pitch_rate`` are the spin perturbation relative to
+pure rolling at V / r0 (the core's spin slot), not the total rotation. The steady solver's rates
+are those of the quasi-static state (zero but the wheelset spin perturbation rate).
+
+Track irregularities (solver ``time``): the arrays lateral_alignment, vertical_profile,
+cross_level (TrackGeometry sign: right minus left rail) and gauge_deviation of the latched
+/track/geometry, one value per chainage sample, are passed to the time-domain run
+(core.vehicle.stepping.irregularities_from_samples, in the same shifted route chainage as the
+route) and faded in over the 50 m ahead of the leading wheelset at the start of each run (a
+restart fades them in again). Empty or all-zero arrays = ideal track. An array of another length
+than chainage or with a non-finite value is refused: the error names the field and the route is
+dropped (no output until a valid /track/geometry arrives). The steady solver (quasi-static curving
+per sample) ignores the irregularities.
+
 The model is injectable (``model=``, any object with ``solve(sample, speed, time) ->
 VehicleSolution``; a time-domain model may instead offer ``advance(sample, speed, time) ->
 [(time, chainage, VehicleSolution), ...]``, ``set_route(arrays, route_id)`` (called with each
@@ -108,6 +128,24 @@ class CoreSteadyCurving:
         self._guess = None
         self._cache: dict[tuple, VehicleSolution] = {}
 
+    #: BodyState names of the core's rigid bodies 0..6 (core.vehicle.model BODY_NAMES order)
+    BODY_NAMES = ("car_body", "bogie_1", "bogie_2", "wheelset_1", "wheelset_2", "wheelset_3", "wheelset_4")
+
+    @classmethod
+    def _bodies(cls, x) -> list[dict[str, float]]:
+        """BodyState dicts of the 7 rigid bodies from a core state vector ``x`` = [q, qdot, ...]
+        (per body the DOF x, y, z, roll, pitch, yaw; a wheelset's pitch slot is its spin perturbation)."""
+        from rail_wear_ros.core.vehicle.model import N_DOF
+        out = []
+        for b, name in enumerate(cls.BODY_NAMES):
+            j = 6 * b
+            q, v = x[j:j + 6], x[N_DOF + j:N_DOF + j + 6]
+            out.append(dict(name=name, lateral=float(q[1]), vertical=float(q[2]), roll=float(q[3]),
+                            pitch=float(q[4]), yaw=float(q[5]), lateral_velocity=float(v[1]),
+                            vertical_velocity=float(v[2]), roll_rate=float(v[3]), pitch_rate=float(v[4]),
+                            yaw_rate=float(v[5])))
+        return out
+
     def solve(self, sample: dict[str, float], speed: float, time: float) -> VehicleSolution:
         import numpy as np
         from rail_wear_ros.core.track import Route
@@ -137,7 +175,7 @@ class CoreSteadyCurving:
         w = m.outputs(ctx, T, X)
         # quasi-static: lateral velocity and yaw rate are zero by construction
         wheelsets = self._wheelsets(D[0], w, 0, lateral_velocity=np.zeros(4), yaw_rate=np.zeros(4))
-        sol = VehicleSolution(wheelsets)
+        sol = VehicleSolution(wheelsets, self._bodies(x))
         self._cache[key] = sol
         return sol
 
@@ -228,8 +266,10 @@ class CoreTimeDomain(CoreSteadyCurving):
     """Adapter: a time-domain run of the 15-body model advanced with the track samples.
 
     The route comes from /track/geometry (``set_route``; core.vehicle.stepping.route_from_samples,
-    extended by 30 m at both ends with the end values). The first sample starts the run at its
-    chainage and time in the quasi-static state there (core.vehicle.stepping.VehicleStepper: static
+    extended by 30 m at both ends with the end values), its irregularity arrays with it
+    (core.vehicle.stepping.irregularities_from_samples; empty or all zero: ideal track). The first
+    sample starts the run at its chainage and time in the quasi-static state there
+    (core.vehicle.stepping.VehicleStepper: static
     on tangent, steady curving in a curve); every further sample advances it from the previous
     state by the time between the samples at the speed of the node (distance / time) and returns
     the outputs on the ``output_rate`` grid plus the sample time. A gap longer than ``max_gap``
@@ -251,6 +291,7 @@ class CoreTimeDomain(CoreSteadyCurving):
         self.route = None
         self._route_key = None
         self._offset = 0.0
+        self.irregularities = None     # core TrackIrregularities in route chainage, None = ideal track
         self.stepper = None
         self._warned_thin = False
         self.wall_time = 0.0           # s, spent in the core (stepping + outputs)
@@ -261,20 +302,37 @@ class CoreTimeDomain(CoreSteadyCurving):
         """The route is known (samples before it are not answered)."""
         return self.route is not None
 
+    #: TrackGeometry irregularity field -> core.irregularities.TrackIrregularities component
+    IRREGULARITY_FIELDS = {"lateral_alignment": "alignment", "vertical_profile": "vertical",
+                           "cross_level": "cross_level", "gauge_deviation": "gauge"}
+
     def set_route(self, arrays: dict, route_id: str = "route") -> None:
-        """Route geometry as TrackGeometry arrays (io.messages.track_geometry_arrays)."""
+        """Route geometry and irregularities as TrackGeometry arrays (io.messages.track_geometry_arrays).
+
+        Raises ValueError naming the field for unusable arrays; the previous route is then
+        dropped (``ready`` False), so that no sample is solved on a route that is not the one sent."""
         import numpy as np
-        from rail_wear_ros.core.vehicle.stepping import route_from_samples
-        key = tuple(np.asarray(arrays[k], float).tobytes() for k in ("chainage", "curvature", "cant"))
+        from rail_wear_ros.core.vehicle.stepping import irregularities_from_samples, route_from_samples
+        fields = ("chainage", "curvature", "cant") + tuple(self.IRREGULARITY_FIELDS)
+        key = tuple(np.asarray(arrays.get(k, ()), float).tobytes() for k in fields)
         if key == self._route_key:
             return
+        self.route, self._route_key, self.irregularities, self.stepper = None, None, None, None
         gauge = arrays.get("gauge")
         route, off = route_from_samples(arrays["chainage"], arrays["curvature"], arrays["cant"],
                                         gauge=float(gauge[0]) if gauge is not None and len(gauge) else 1.435,
                                         name=route_id, extend=self.ROUTE_EXTENSION)
-        self.route, self._route_key = route, key
-        self._offset = off - float(arrays["chainage"][0])      # route chainage = sample chainage + offset
-        self.stepper = None
+        offset = off - float(arrays["chainage"][0])      # route chainage = sample chainage + offset
+        comps = {c: arrays.get(f) for f, c in self.IRREGULARITY_FIELDS.items()}
+        if comps["cross_level"] is not None:            # TrackGeometry: right minus left; core: left minus right
+            comps["cross_level"] = -np.asarray(comps["cross_level"], float)
+        try:
+            irr = irregularities_from_samples(arrays["chainage"], offset=offset, source=f"/track/geometry {route_id}",
+                                              names={"chainage": "chainage",
+                                                     **{c: f for f, c in self.IRREGULARITY_FIELDS.items()}}, **comps)
+        except ValueError as exc:
+            raise ValueError(f"/track/geometry {exc}") from None
+        self.route, self._route_key, self._offset, self.irregularities = route, key, offset, irr
 
     def advance(self, sample: dict[str, float], speed: float, time: float) -> list[tuple[float, float, VehicleSolution]]:
         """Outputs (time, car-body chainage, solution) from the previous sample to this one."""
@@ -296,7 +354,8 @@ class CoreTimeDomain(CoreSteadyCurving):
                              f"continue the run; restarting from the quasi-static state")
                 restart = True
         if restart:
-            self.stepper = st = VehicleStepper(self.vehicle, self.route, s, speed, t_start=time, method=self.method)
+            self.stepper = st = VehicleStepper(self.vehicle, self.route, s, speed, t_start=time, method=self.method,
+                                               irregularities=self.irregularities)
             out = st.outputs_now()
         else:
             dt_out = None
@@ -323,7 +382,7 @@ class CoreTimeDomain(CoreSteadyCurving):
             wss = self._wheelsets(out.diagnostics[n], r.wheelsets, n,
                                   lateral_velocity=[x[N_DOF + ws_dof(i, "y")] for i in range(4)],
                                   yaw_rate=[x[N_DOF + ws_dof(i, "yaw")] for i in range(4)], curvature=r.curvature[n])
-            res.append((float(r.time[n]), float(r.chainage[n] - self._offset), VehicleSolution(wss)))
+            res.append((float(r.time[n]), float(r.chainage[n] - self._offset), VehicleSolution(wss, self._bodies(x))))
         return res
 
     def solve(self, sample: dict[str, float], speed: float, time: float) -> VehicleSolution:
@@ -414,8 +473,8 @@ class VehicleSimNode(Node):
         advance = getattr(self.model, "advance", None)      # time-domain models: several outputs per sample
         if not getattr(self.model, "ready", True):
             if not self._waiting_logged:
-                self.get_logger().warning("sample before /track/geometry: waiting for the route (track_replay "
-                                          "sends the sample again)")
+                self.get_logger().warning("sample before a valid /track/geometry: waiting for the route "
+                                          "(track_replay sends the sample again)")
                 self._waiting_logged = True
             return
         self._last = (t, s)

@@ -20,18 +20,27 @@ repeating the per-call set-up that would dominate short steps:
 Constant speed within a step; a speed change between steps is a step change of the forward
 speed (the creepages follow; no longitudinal dynamics, as in ``simulate``).
 
+Track irregularities (``irregularities=``, a core.irregularities.TrackIrregularities in route
+chainage) enter the track context as in ``simulate``, faded in over the 50 m ahead of the leading
+wheelset at the START of the run (``track_context``); that irregularity grid is built once and
+kept when a speed change rebuilds the context, so a speed change does not fade them in again.
+
 :func:`route_from_samples` turns sampled route geometry (chainage, curvature, cant, e.g. a
 TrackGeometry message) into a ``core.track.Route`` of linear pieces, extended at both ends so
-that the whole vehicle stays on it at the first and the last sample.
+that the whole vehicle stays on it at the first and the last sample;
+:func:`irregularities_from_samples` turns the sampled irregularities of the same samples into a
+TrackIrregularities on a uniform grid in that route's chainage.
 """
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
+from rail_wear_ros.core.irregularities import TrackIrregularities
 from rail_wear_ros.core.track import Route, Segment
 
 from .model import (N_DOF, RK4_LAMBDA_H, RK4_MAX_STEP, RK4_MIN_STEP, WS_SPIN_SLOTS, SimulationResult,
@@ -93,6 +102,60 @@ def route_from_samples(chainage, curvature, cant, *, gauge: float = 1.435, name:
     return Route(tuple(segs), name=name, gauge=float(gauge)), float(extend)
 
 
+IRREGULARITY_COMPONENTS = ("alignment", "vertical", "cross_level", "gauge")
+
+
+def irregularities_from_samples(chainage, *, alignment=None, vertical=None, cross_level=None, gauge=None,
+                                offset: float = 0.0, names: Optional[dict] = None,
+                                source: str = "sampled") -> Optional[TrackIrregularities]:
+    """TrackIrregularities (m) from irregularities sampled at ``chainage`` (m, strictly
+    increasing), in route chainage = chainage + ``offset`` (the offset of :func:`route_from_samples`
+    is ``extend - chainage[0]``); ``None`` when every component is absent, empty or all zero
+    (ideal track). Component conventions as TrackIrregularities (``cross_level`` = LEFT minus
+    right rail height). Samples that are not uniformly spaced are interpolated linearly onto a
+    uniform grid from the first to the last sample with a step <= their median spacing (the track
+    context interpolates linearly between grid points as well; beyond the grid the model holds
+    the end values). ``names`` maps a component to the
+    field name used in the error messages (e.g. the TrackGeometry field). A component with a
+    length other than ``chainage``'s or a non-finite value raises ValueError naming it."""
+    names = names or {}
+    s = np.asarray(chainage, float).ravel()
+    if s.size < 2 or not np.all(np.isfinite(s)) or np.any(np.diff(s) <= 0):
+        raise ValueError(f"irregularity samples: {names.get('chainage', 'chainage')} must be finite and strictly "
+                         f"increasing with >= 2 samples")
+    given = dict(alignment=alignment, vertical=vertical, cross_level=cross_level, gauge=gauge)
+    comps = {}
+    for c in IRREGULARITY_COMPONENTS:
+        v = given[c]
+        if v is None:
+            continue
+        v = np.asarray(v, float).ravel()
+        if v.size == 0:
+            continue
+        name = names.get(c, c)
+        if v.size != s.size:
+            raise ValueError(f"irregularity samples: {name} has {v.size} samples, chainage has {s.size} "
+                             f"(give one per sample, or none for an ideal track)")
+        if not np.all(np.isfinite(v)):
+            bad = int(np.flatnonzero(~np.isfinite(v))[0])
+            raise ValueError(f"irregularity samples: {name} is not finite at sample {bad} (chainage {s[bad]:g} m): "
+                             f"{v[bad]!r}")
+        comps[c] = v
+    if not any(np.any(v != 0.0) for v in comps.values()):
+        return None
+    d = np.diff(s)
+    if np.allclose(d, d[0], rtol=1e-6, atol=1e-9) and s.size >= 4:
+        grid = s
+    else:
+        n = max(4, int(np.ceil((s[-1] - s[0]) / float(np.median(d)) - 1e-9)) + 1)
+        grid = np.linspace(s[0], s[-1], n)
+    zero = np.zeros(grid.size)
+    out = {c: (np.interp(grid, s, comps[c]) if grid is not s else comps[c]) if c in comps else zero
+           for c in IRREGULARITY_COMPONENTS}
+    return TrackIrregularities(grid + float(offset), out["alignment"], out["vertical"], out["cross_level"],
+                               out["gauge"], source=source)
+
+
 def _segment(length, k0, k1, c0, c1) -> Segment:
     if k0 == k1 and c0 == c1:
         kind = "tangent" if k0 == 0 and c0 == 0 else "curve"
@@ -120,7 +183,9 @@ class VehicleStepper:
     where the vehicle stands in a curve (velocities zero, spin rates kept). ``advance(duration)``
     integrates on and returns the outputs at ``t_out`` (stepper times in (t, t + duration]) or
     every ``dt_out`` s; the end of the step is always an output. ``method``: "auto" | "ros2" |
-    "rk4"; tolerances as ``VehicleModel.simulate``."""
+    "rk4"; tolerances as ``VehicleModel.simulate``. ``irregularities``: None (ideal track) or a
+    TrackIrregularities in route chainage, as ``simulate(..., irregularities=...)``: faded in
+    ahead of the start position of the leading wheelset, the fade fixed at the start of the run."""
 
     def __init__(self, model: VehicleModel, route: Route, s_start: float, speed: float, *, t_start: float = 0.0,
                  initial_state: Optional[np.ndarray] = None, method: str = "auto", atol_pos: float = 1e-5,
@@ -176,8 +241,15 @@ class VehicleStepper:
     def _build_context(self, speed: float) -> None:
         m = self.model
         s_end = max(self.chainage, self.route.length - m.body_off.max())
-        self._ctx = m.track_context(self.route, speed, s_start=self.chainage, s_end=s_end,
-                                    irregularities=self.irregularities)
+        first = self._ctx is None
+        ctx = m.track_context(self.route, speed, s_start=self.chainage, s_end=s_end,
+                              irregularities=self.irregularities if first else None)
+        if first:
+            # the irregularity grid (with its fade-in ahead of the START position) is kept for the run
+            self._irr = (ctx.irr_grid, ctx.irr_first, ctx.irr_step)
+        else:
+            ctx = dataclasses.replace(ctx, irr_grid=self._irr[0], irr_first=self._irr[1], irr_step=self._irr[2])
+        self._ctx = ctx
         self._args = m.args(self._ctx)
 
     def _choose_method(self) -> None:
