@@ -127,3 +127,24 @@ def test_kth_regime_split_sums_to_the_wear_and_follows_the_map():
     np.testing.assert_allclose(vol.sum(axis=1), W.wear_volume_rate(f, depth), rtol=1e-12)
     assert vol[0, 1] == pytest.approx(vol[0].sum()) and vmax[0] < 0.2      # K2 only at 10 km/h
     assert vol[1, 3] > 0 and vmax[1] > 0.7 and vol[1, 0] == 0.0             # K4 reached, seizure off
+
+
+def test_thinner_translated_flanges_do_not_curve_worse_at_r300():
+    """Why the per-period flange wear does not grow in our model (docs/wear.md): a translated wheel's
+    Delta r curve is shifted by the translation, not lowered -- at R300 the leading wheelset still
+    reaches the same flange root, with the same attack angle and no larger lateral force
+    (15-body steady curving, 10 km/h, no cant)."""
+    from rail_wear_ros.core.profile_measures import reprofile_to_flange_thickness
+    from rail_wear_ros.core.vehicle import VehicleModel, VehicleParameters
+    out = {}
+    for sd in (0.032, 0.028):
+        w = WHEEL if sd == 0.032 else reprofile_to_flange_thickness(WHEEL, sd, CN_DATUM)
+        m = VehicleModel(VehicleParameters(), wheel=w, rail=RAIL)
+        ws = m.steady_curving_sweep(np.array([300.0]), 10.0, 0.0)[0].case_dict()["wheelsets"][0]
+        out[sd] = ws
+    assert out[0.032]["flange_contact"] and out[0.028]["flange_contact"]
+    assert out[0.028]["attack_angle_rad"] == pytest.approx(out[0.032]["attack_angle_rad"], rel=0.02)
+    assert out[0.028]["lateral_force_high_rail_kn"] <= out[0.032]["lateral_force_high_rail_kn"]
+    # the wheelset sits further out by about the flange thinning (4 mm)
+    shift = abs(out[0.028]["lateral_displacement_mm"]) - abs(out[0.032]["lateral_displacement_mm"])
+    assert 3.0 < shift < 5.0

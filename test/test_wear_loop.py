@@ -263,6 +263,11 @@ def test_cli_wear_smoke(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     assert set(doc["gauge_corner_wear_mm"]) == {"12", "30"}
     assert "days_to_limit" in doc and "flange_thickness_mm" in doc
+    ks = doc["k_scale_for_field_life"]
+    assert ks["value"] is None and ks["lower_bound"] == pytest.approx(doc["simulated_days"] / 152.0)
+    shares = doc["kth_regime_share_high_rail"]["30"]
+    assert sum(shares.values()) == pytest.approx(1.0) and shares["K1"] == 0.0     # seizure off in the config
+    assert 0 < doc["max_sliding_velocity_high_rail_m_s"]["30"] < 0.2              # 10 km/h: mild regime K2
     assert doc["leading_wheelset_front_bogie"]["30"]["lateral_force_high_rail_eq3_kn"] == pytest.approx(
         doc["leading_wheelset_front_bogie"]["30"]["lateral_force_high_rail_kn"], rel=1e-9)
     assert (out / "wear_rail_fig2.png").stat().st_size > 10_000

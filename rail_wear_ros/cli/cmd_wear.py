@@ -86,11 +86,18 @@ def run(args) -> int:
     doc["days_to_limit_extrapolated"] = _extrapolate_limit(rr_, meas, cfg.limit)
     doc["field_interval_reached"] = bool(reached_field)
     # Archard and USFD are linear in k_scale and the step control is in depth, so the worn-profile
-    # sequence is the same for any k_scale and time scales as 1 / k_scale (test_wear_loop): the
-    # k_scale that would put the limit at the field replacement interval follows directly.
-    dl = doc["days_to_limit_extrapolated"]
-    doc["k_scale_for_field_life"] = (float(st.wear_material_rail.k_scale * dl / cfg.field_interval_days)
-                                     if dl is not None else None)
+    # sequence is the same for any k_scale and time scales as 1 / k_scale (test_reprofiling): the
+    # k_scale that puts the limit at the field replacement interval follows from days_to_limit --
+    # exactly when the run reached the limit; otherwise a strict lower bound (the limit lies beyond
+    # the simulated days) and the linear extrapolation, labelled as such.
+    k0, fd = st.wear_material_rail.k_scale, cfg.field_interval_days
+    dl, dx = doc["days_to_limit"], doc["days_to_limit_extrapolated"]
+    doc["k_scale_for_field_life"] = {
+        "value": None if dl is None else float(k0 * dl / fd),
+        "lower_bound": float(k0 * (dl if dl is not None else doc["simulated_days"]) / fd),
+        "extrapolated": None if dx is None else float(k0 * dx / fd),
+        "note": "value: the limit was reached in the run (exact, time scales as 1/k_scale); otherwise lower_bound "
+                "= k_scale x simulated days / field interval and extrapolated from the last quarter's wear rate"}
     if "kth_regime_share_high_rail" in rr_.diagnostics:
         sh = rr_.diagnostics["kth_regime_share_high_rail"]
         doc["kth_regime_share_high_rail"] = {f"{x:g}": {k: float(v) for k, v in zip(("K1", "K2", "K3", "K4"), sh[j])}

@@ -141,6 +141,22 @@ def _chamfer_start(p: Profile, steep: float = 0.2) -> float:
     return float(p.y_max) if last == yy.size - 1 else float(yy[last])
 
 
+def flange_thickness_polyline(p: Profile, datum_height: float = CN_DATUM, flange_back: float = FLANGE_BACK_Y) -> float:
+    """Sd (m) as ``flange_thickness`` but on the polyline through the profile points: robust for the
+    near-vertical flange faces of worn wheels, where the cubic spline through close knots overshoots.
+    Agrees with ``flange_thickness`` on smooth profiles (test_wear_loop)."""
+    y, z = p.y, p.z
+    target = float(np.interp(0.0, y, z)) + datum_height
+    tip = int(np.argmax(np.where(y < 0, z, -np.inf)))
+    yy, zz = y[tip:], z[tip:]
+    idx = np.flatnonzero(zz <= target)
+    if idx.size == 0 or idx[0] == 0:
+        raise ProfileError(f"profile {p.name!r}: no flange face crossing at {datum_height * 1e3:.0f} mm above the datum")
+    k = int(idx[0])
+    t = (zz[k - 1] - target) / (zz[k - 1] - zz[k])
+    return float(yy[k - 1] + t * (yy[k] - yy[k - 1]) - flange_back)
+
+
 def translate_profile(nominal: Profile, shift: float, flange_back: float = FLANGE_BACK_Y,
                       step: float = 5e-5) -> Profile:
     """Translation re-profiling: the nominal curve moved ``shift`` (m, > 0) toward the flange back.

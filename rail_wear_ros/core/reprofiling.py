@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from .profile_measures import (CN_DATUM, FLANGE_BACK_Y, ProfileError, flange_thickness, translate_profile,
-                               translation_for_flange_thickness)
+from .profile_measures import (CN_DATUM, FLANGE_BACK_Y, ProfileError, flange_thickness, flange_thickness_polyline,
+                               translate_profile, translation_for_flange_thickness)
 from .profiles import Profile
 
 
@@ -59,20 +59,6 @@ class ReprofilingCut:
     @property
     def diameter_loss(self) -> float:
         return 2.0 * self.radial_cut
-
-
-def _polyline_sd(p: Profile, datum_height: float, flange_back: float) -> float:
-    """Sd on the polyline (worn flange faces are near-vertical)."""
-    y, z = p.y, p.z
-    target = float(np.interp(0.0, y, z)) + datum_height
-    tip = int(np.argmax(np.where(y < 0, z, -np.inf)))
-    yy, zz = y[tip:], z[tip:]
-    idx = np.flatnonzero(zz <= target)
-    if idx.size == 0 or idx[0] == 0:
-        raise ProfileError(f"profile {p.name!r}: no flange face crossing at {datum_height * 1e3:.0f} mm above the datum")
-    k = int(idx[0])
-    t = (zz[k - 1] - target) / (zz[k - 1] - zz[k])
-    return float(yy[k - 1] + t * (yy[k] - yy[k - 1]) - flange_back)
 
 
 def _check_worn(nominal: Profile, worn: Profile) -> None:
@@ -106,7 +92,7 @@ def minimum_cut_reprofiling(nominal: Profile, worn: Profile, datum_height: float
     _check_worn(nominal, worn)
     if not 0.0 < max_translation <= 0.02:
         raise ValueError(f"max_translation must be in (0, 20 mm], got {max_translation * 1e3:.3g} mm")
-    sd_worn = _polyline_sd(worn, datum_height, flange_back)
+    sd_worn = flange_thickness_polyline(worn, datum_height, flange_back)
     grid = np.arange(0.0, max_translation + 1e-12, grid_step)
     cuts = np.array([radial_cut(nominal, worn, float(d), flange_back)[0] for d in grid])
     best = int(np.argmin(cuts))
@@ -146,7 +132,7 @@ def matched_flange_reprofiling(nominal: Profile, worn: Profile, datum_height: fl
     loss owing to re-profiling by definition) and cut as deep as that profile needs to fit inside the
     worn wheel (``radial_cut``: deeper than the minimum-cut choice when the flange wore unevenly)."""
     _check_worn(nominal, worn)
-    sd_worn = _polyline_sd(worn, datum_height, flange_back)
+    sd_worn = flange_thickness_polyline(worn, datum_height, flange_back)
     sd_nom = flange_thickness(nominal, datum_height, flange_back)
     d = 0.0 if sd_worn >= sd_nom - 1e-9 else translation_for_flange_thickness(nominal, sd_worn, datum_height, flange_back)
     c, y_c, new = radial_cut(nominal, worn, d, flange_back)

@@ -37,7 +37,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .profiles import Profile
-from .profile_measures import CN_DATUM, RailWear, flange_thickness, head_width, reprofile_to_flange_thickness
+from .profile_measures import (CN_DATUM, RailWear, flange_thickness, flange_thickness_polyline, head_width,
+                               reprofile_to_flange_thickness)
 from .wear import Material as WearMaterial, kth_regime_volumes, strip_wear_depth
 from . import wear_contact as wc
 
@@ -156,19 +157,8 @@ def _gauge_face_y_poly(p: Profile, z_target: float) -> float:
 
 
 def flange_thickness_poly(p: Profile, datum_height: float = CN_DATUM, flange_back: float = -0.070) -> float:
-    """Sd on the polyline (robust for near-vertical worn flange faces): horizontal distance from the
-    flange back to the flange face at z(0) + datum_height (profile_measures.flange_thickness
-    definition)."""
-    y, z = p.y, p.z
-    target = float(wc.poly_z(p, 0.0)) + datum_height
-    tip = int(np.argmax(np.where(y < 0, z, -np.inf)))
-    yy, zz = y[tip:], z[tip:]
-    idx = np.flatnonzero(zz <= target)
-    if idx.size == 0 or idx[0] == 0:
-        raise ValueError(f"profile {p.name!r}: no flange face crossing at {datum_height * 1e3:.0f} mm above the datum")
-    k = int(idx[0])
-    t = (zz[k - 1] - target) / (zz[k - 1] - zz[k])
-    return float(yy[k - 1] + t * (yy[k] - yy[k - 1]) - flange_back)
+    """Sd on the polyline (core.profile_measures.flange_thickness_polyline)."""
+    return flange_thickness_polyline(p, datum_height, flange_back)
 
 
 _HEAD_WIDTH: dict = {}
