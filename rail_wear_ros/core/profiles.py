@@ -14,10 +14,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PchipInterpolator, PPoly
 
 KINDS = ("wheel", "rail")
 SOURCES = ("nominal", "measured", "designed", "simulated", "worn")
+INTERPOLATIONS = ("cubic", "pchip")
+DEFAULT_INTERPOLATION = "cubic"
 
 
 class ProfileError(ValueError):
@@ -28,8 +30,19 @@ class ProfileError(ValueError):
 class Profile:
     """One cross-section profile, sampled at strictly increasing y (m), z in m.
 
-    Interpolation is a not-a-knot cubic spline through the points (C2 where the data is smooth);
-    measured data should be smoothed first (see ``smoothed``).
+    ``interpolation`` chooses how z(y), slope and curvature are evaluated between the points:
+
+    * ``"cubic"`` (default): a not-a-knot cubic spline through the points, C2 (continuous
+      curvature) where the data is smooth. Right for smooth nominal/designed profiles; measured
+      data should be smoothed first (see ``smoothed``). Between closely spaced points on a
+      near-vertical face it overshoots (rings) badly.
+    * ``"pchip"``: a shape-preserving piecewise cubic Hermite interpolant (scipy
+      ``PchipInterpolator``): monotone between neighbouring points, no overshoot, local extrema
+      only at the points. Only C1: the second derivative (and so ``curvature_at``) is piecewise
+      linear and jumps at the points (ripple of a few % on arcs sampled every 0.05 mm; use a
+      windowed curvature where it matters). Meant for worn profiles, whose side-worn gauge
+      faces / worn flange faces are near-vertical. Compare two profiles (new vs worn) in the
+      same mode: on identical points the two modes differ by up to ~0.05 um (rails).
     """
 
     y: np.ndarray
@@ -38,7 +51,8 @@ class Profile:
     name: str
     source: str = "nominal"
     note: str = ""
-    _spline: CubicSpline = field(init=False, repr=False, compare=False)
+    interpolation: str = DEFAULT_INTERPOLATION
+    _spline: PPoly = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         where = f"profile {self.name!r}"
@@ -46,6 +60,9 @@ class Profile:
             raise ProfileError(f"{where}: kind must be one of {KINDS}, got {self.kind!r}")
         if self.source not in SOURCES:
             raise ProfileError(f"{where}: source must be one of {SOURCES}, got {self.source!r}")
+        if not isinstance(self.interpolation, str) or self.interpolation not in INTERPOLATIONS:
+            raise ProfileError(
+                f"{where}: interpolation must be one of {INTERPOLATIONS}, got {self.interpolation!r}")
         y = np.asarray(self.y, dtype=float)
         z = np.asarray(self.z, dtype=float)
         if y.ndim != 1 or z.ndim != 1 or y.shape != z.shape:
@@ -66,7 +83,11 @@ class Profile:
         z.setflags(write=False)
         object.__setattr__(self, "y", y)
         object.__setattr__(self, "z", z)
-        object.__setattr__(self, "_spline", CubicSpline(y, z, bc_type="not-a-knot", extrapolate=True))
+        if self.interpolation == "pchip":
+            spline = PchipInterpolator(y, z, extrapolate=True)
+        else:
+            spline = CubicSpline(y, z, bc_type="not-a-knot", extrapolate=True)
+        object.__setattr__(self, "_spline", spline)
 
     # -- evaluation -----------------------------------------------------------------------
     @property
@@ -86,19 +107,27 @@ class Profile:
         return self._spline(np.asarray(y, dtype=float), 1)
 
     def second_derivative_at(self, y) -> np.ndarray:
-        """d2z/dy2 at y (1/m)."""
+        """d2z/dy2 at y (1/m). With ``interpolation="pchip"`` it is piecewise linear and jumps at
+        the points (the interpolant is only C1); at a point the value of the interval to its right
+        is returned (the last point: the last interval's)."""
         return self._spline(np.asarray(y, dtype=float), 2)
 
     def curvature_at(self, y) -> np.ndarray:
-        """Signed curvature z''/(1+z'^2)^1.5 (1/m) of the curve z(y)."""
+        """Signed curvature z''/(1+z'^2)^1.5 (1/m) of the curve z(y) (piecewise for "pchip")."""
         d1 = self.slope_at(y)
         return self.second_derivative_at(y) / (1.0 + d1 * d1) ** 1.5
 
     def with_points(self, y, z, **changes) -> "Profile":
-        """A new profile with other points and the same metadata (overridable by keywords)."""
-        meta = dict(kind=self.kind, name=self.name, source=self.source, note=self.note)
+        """A new profile with other points and the same metadata (overridable by keywords,
+        including ``interpolation``)."""
+        meta = dict(kind=self.kind, name=self.name, source=self.source, note=self.note,
+                    interpolation=self.interpolation)
         meta.update(changes)
         return Profile(np.asarray(y, float), np.asarray(z, float), **meta)
+
+    def with_interpolation(self, interpolation: str) -> "Profile":
+        """The same points and metadata evaluated with another interpolation ("cubic" | "pchip")."""
+        return self.with_points(self.y, self.z, interpolation=interpolation)
 
 
 # =========================================================================================

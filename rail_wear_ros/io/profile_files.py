@@ -15,7 +15,8 @@ text / CSV (``.csv .txt .dat .xy .prof`` or sniffed)
     Two numeric columns y, z (comma, semicolon, tab or blanks; further columns ignored); lines
     starting with ``#``, ``!``, ``%``, ``;`` or ``//`` are comments; non-numeric lines before the
     first data line are a header. Expected in the canonical convention; files written by
-    ``write_csv`` carry ``# key = value`` metadata (name, kind, source, units) that is honoured.
+    ``write_csv`` carry ``# key = value`` metadata (name, kind, source, units, interpolation)
+    that is honoured; an absent ``interpolation`` line means the default ("cubic").
     EN 15302 Annex D wheels (``RUIC519*.dat``: z negative = larger radius) and rail
     (``SUIC519A.dat``: z positive up, in track orientation) differ only in the z sign, which
     the orientation check below detects and corrects (recorded in the note).
@@ -33,11 +34,18 @@ SIMPACK ``.prw`` (wheel) / ``.prr`` (rail)
     rail: z down, gauge face at y < 0). Example: ``MBench_S1002_v3.prw`` stores y toward the
     flange with ``mirror.y = 1``, giving the canonical S1002; ``MBench_UIC60_v3.prr`` is
     already canted 1:40 (read it with ``remove_cant=1/40, origin="top"`` for the rail's axes).
+    SIMPACK has no field for our interpolation mode (it fits its own spline); ``write_simpack``
+    stores it in a comment line ``! rail_wear_ros interpolation = pchip`` that SIMPACK ignores
+    and ``read_simpack_points`` honours; without that line the default ("cubic") is used.
 MiniProf / VAMPIRE ``.ban`` (rail)
     ``Key=Value`` header lines (``XYPoints``, ``ColumnDef=X,Y`` ...), then tab-separated X, Y
     rows; a leading ``"`` marker on a row is stripped (the row is kept, its count is noted).
     X is positive toward the gauge side and Y positive down (as in the Manchester UIC60 file),
     so y = -X, z = Y. MiniProf data are usually in track orientation: use ``remove_cant``.
+
+Interpolation mode (``Profile.interpolation``, "cubic" | "pchip"): from the file where the format
+can store it (see above), else the default "cubic"; ``read_profile(..., interpolation=...)``
+overrides it (the override is noted). The .ban format cannot store it.
 
 Checks done on every file (each raises ``ProfileError`` naming the file): unknown format, no or
 too few points (< 10), NaN/inf, y folding back (a vertical/overhanging face or unsorted
@@ -63,7 +71,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rail_wear_ros.core.profiles import KINDS, SOURCES, Profile, ProfileError, clean_points, register_file_reader
+from rail_wear_ros.core.profiles import (DEFAULT_INTERPOLATION, INTERPOLATIONS, KINDS, SOURCES, Profile, ProfileError,
+                                         clean_points, register_file_reader)
 
 REFERENCE_DIR = Path(__file__).resolve().parents[1] / "data" / "reference"
 
@@ -73,6 +82,8 @@ BAN_EXTENSIONS = (".ban",)
 MIN_POINTS = 10
 _COMMENT_PREFIXES = ("#", "!", "%", ";", "//")
 _NUM_SPLIT = re.compile(r"[,;\s]+")
+# our own comment line in SIMPACK files (SIMPACK ignores '!' comments), see write_simpack
+_SIMPACK_INTERP = re.compile(r"^!\s*rail_wear_ros\s+interpolation\s*=\s*(\S*)", re.I)
 
 
 def reference_path(relative: str) -> Path:
@@ -210,6 +221,10 @@ def read_simpack_points(path) -> RawPoints:
     seen_points = False
     for no, line in enumerate(lines, 1):
         s = line.strip()
+        m = _SIMPACK_INTERP.match(s)
+        if m:
+            meta.setdefault("interpolation", m.group(1).strip())
+            continue
         if not s or s.startswith("!"):
             continue
         low = s.lower()
@@ -421,11 +436,13 @@ def _rail_is_z_up(y, z) -> bool:
 
 def to_profile(path, raw: RawPoints, kind: str, *, units: str | None = None, name: str | None = None,
                source: str = "measured", mirror_y: bool | None = None, flip_z: bool | None = None,
-               remove_cant: float = 0.0, origin: str | None = None) -> Profile:
+               remove_cant: float = 0.0, origin: str | None = None,
+               interpolation: str | None = None) -> Profile:
     """Convert raw file points to a canonical, validated ``Profile`` (see ``read_profile``)."""
     path = Path(path)
     if kind not in KINDS:
         raise ProfileError(f"{path}: kind must be one of {KINDS}, got {kind!r}")
+    interp, interp_note = _decide_interpolation(path, raw, interpolation)
     if raw.y.size == 0:
         raise ProfileError(f"{path}: no profile points found")
     bad = ~np.isfinite(raw.y) | ~np.isfinite(raw.z)
@@ -471,7 +488,7 @@ def to_profile(path, raw: RawPoints, kind: str, *, units: str | None = None, nam
             notes.append("y mirrored (file has the flange at y > 0)")
         if origin == "flange_back":
             y = y - (y.min() + 0.070)
-            z = z - float(Profile(y, z, "wheel", "probe", "measured").z_at(0.0))
+            z = z - float(Profile(y, z, "wheel", "probe", "measured", interpolation=interp).z_at(0.0))
             notes.append("origin moved: flange back at y = -70 mm, z = 0 at the tape circle")
         elif origin not in (None, "file"):
             raise ProfileError(f"{path}: origin for a wheel must be 'file' or 'flange_back', got {origin!r}")
@@ -503,8 +520,8 @@ def to_profile(path, raw: RawPoints, kind: str, *, units: str | None = None, nam
         if origin == "top":
             i = int(np.argmin(z))
             y0, z0 = float(y[i]), float(z[i])
-            # refine the apex on the spline (sub-sample)
-            probe = Profile(y, z, "rail", "probe", "measured")
+            # refine the apex on the interpolant (sub-sample)
+            probe = Profile(y, z, "rail", "probe", "measured", interpolation=interp)
             yy = np.linspace(y[max(i - 3, 0)], y[min(i + 3, y.size - 1)], 601)
             j = int(np.argmin(probe.z_at(yy)))
             y0, z0 = float(yy[j]), float(probe.z_at(yy[j]))
@@ -528,12 +545,37 @@ def to_profile(path, raw: RawPoints, kind: str, *, units: str | None = None, nam
     src = raw.meta.get("source", source) if raw.fmt == "text" else source
     if src not in SOURCES:
         raise ProfileError(f"{path}: source = {src!r} is not one of {SOURCES}")
-    return Profile(y, z, kind, name or meta_name or path.stem, src, "; ".join(notes))
+    if interp_note:
+        notes.append(interp_note)
+    return Profile(y, z, kind, name or meta_name or path.stem, src, "; ".join(notes), interp)
+
+
+def _decide_interpolation(path: Path, raw: RawPoints, requested: str | None) -> tuple[str, str]:
+    """Interpolation mode for a file's profile and a note ("" when the file's value/default is used).
+
+    The file's ``interpolation`` field (CSV ``# interpolation = ...``, SIMPACK comment line) is
+    checked even when ``requested`` overrides it, so a corrupt field is never silently ignored.
+    """
+    # only our own formats' fields (a .ban header is the measuring device's)
+    stated = raw.meta.get("interpolation") if raw.fmt in ("text", "simpack") else None
+    if stated is not None:
+        stated = stated.strip().lower()
+        if stated not in INTERPOLATIONS:
+            raise ProfileError(f"{path}: field interpolation = {raw.meta['interpolation']!r} is not one of "
+                               f"{INTERPOLATIONS}")
+    if requested is None:
+        return (stated or DEFAULT_INTERPOLATION), ""
+    if requested not in INTERPOLATIONS:
+        raise ProfileError(f"{path}: parameter interpolation must be one of {INTERPOLATIONS}, got {requested!r}")
+    if stated is not None and stated != requested:
+        return requested, f"interpolation {requested} requested (file states {stated})"
+    return requested, ""
 
 
 def read_profile(path, kind: str, *, units: str | None = None, name: str | None = None,
                  fmt: str | None = None, source: str = "measured", mirror_y: bool | None = None,
-                 flip_z: bool | None = None, remove_cant: float = 0.0, origin: str | None = None) -> Profile:
+                 flip_z: bool | None = None, remove_cant: float = 0.0, origin: str | None = None,
+                 interpolation: str | None = None) -> Profile:
     """Read a wheel or rail profile file into a canonical ``Profile`` (m).
 
     ``fmt``: "text" | "simpack" | "ban" (default: by extension/content). ``units``: "mm" | "m" to
@@ -542,6 +584,8 @@ def read_profile(path, kind: str, *, units: str | None = None, name: str | None 
     ``remove_cant``: tan of a cant contained in rail data (1/40, 1/20) to rotate out.
     ``origin``: wheel "flange_back" (y = -70 mm at the lowest y, z(0) = 0); rail "top" (y = 0, z = 0
     at the highest point after removing the cant; for a new symmetric rail that is the crown centre).
+    ``interpolation``: "cubic" | "pchip" to override the file's mode (default: the file's
+    ``interpolation`` field, else "cubic").
     """
     path = Path(path)
     if not path.exists():
@@ -567,7 +611,7 @@ def read_profile(path, kind: str, *, units: str | None = None, name: str | None 
     else:
         raise ProfileError(f"{path}: unknown format {fmt!r} (text, simpack, ban)")
     return to_profile(path, raw, kind, units=units, name=name, source=source, mirror_y=mirror_y,
-                      flip_z=flip_z, remove_cant=remove_cant, origin=origin)
+                      flip_z=flip_z, remove_cant=remove_cant, origin=origin, interpolation=interpolation)
 
 
 # =========================================================================================
@@ -593,6 +637,7 @@ def write_csv(profile: Profile, path, units: str = "mm") -> Path:
         f"# kind = {profile.kind}",
         f"# source = {profile.source}",
         f"# units = {units}",
+        f"# interpolation = {profile.interpolation}",
         f"# convention = {conv}",
         f"# note = {_one_line(profile.note)}",
         f"y_{units},z_{units}",
@@ -619,6 +664,7 @@ def write_simpack(profile: Profile, path) -> Path:
         f"! File Name      : {path.name}",
         "! written by rail_wear_ros (canonical axes: "
         + ("flange at y<0, z = larger radius" if typ else "gauge side y<0, z down, no cant") + ")",
+        f"! rail_wear_ros interpolation = {profile.interpolation}   (SIMPACK fits its own spline)",
         "",
         "  header.begin",
         "    version       =  1                       ! Version flag",
