@@ -41,6 +41,7 @@ from .profile_measures import (CN_DATUM, RailWear, flange_thickness, flange_thic
                                reprofile_to_flange_thickness)
 from .wear import Material as WearMaterial, kth_regime_volumes, strip_wear_depth
 from . import wear_contact as wc
+from . import wear_mapping as wm
 
 G_ACC = 9.81
 
@@ -206,6 +207,22 @@ def rail_wear(new: Profile, worn: Profile, convention: str = "CN") -> RailWear:
 # ------------------------------------------------------------------------------------------
 # profile wear accumulation and update
 # ------------------------------------------------------------------------------------------
+def rail_groove_depth(profile: Profile) -> float:
+    """Depth (m) of the deepest groove in a rail head: how far z (down) falls back below its running
+    maximum walking outward from the crown top on either side.  A new or plausibly worn head
+    (crown, worn gauge corner, side-worn face) falls away monotonically: 0.  The quasi-static wear
+    loop can cut a groove where the wheel rides on a sharp edge of the worn head (no plastic flow,
+    contact scatter only by the smoothing); it stops there (``RailWearResult.diagnostics['groove']``)
+    instead of continuing on a shape no rail has."""
+    z = np.asarray(profile.z, float)
+    top = int(np.argmin(z))
+    out = 0.0
+    for part in (z[top::-1], z[top:]):
+        if part.size > 1:
+            out = max(out, float(np.max(np.maximum.accumulate(part) - part)))
+    return out
+
+
 def arc_length(profile: Profile, y):
     """Arc length (m) from the profile's first point to y, along the profile."""
     yy = np.linspace(profile.y_min, profile.y_max, 4001)
@@ -240,10 +257,14 @@ class ProfileWear:
 
     def add(self, y_contact, eta, depth, dy, weight):
         """Add strip depths: y_contact (P,), eta (P, ny) [outward], depth (P, ny) m per passage,
-        dy (P,) strip widths, weight (P,) passages.  Area-conserving linear binning."""
-        sc = self.s_of_y(np.asarray(y_contact, float))
-        pos = (sc[:, None] + eta) / self.ds
-        area = depth * dy[:, None] * np.asarray(weight, float)[:, None]
+        dy (P,) strip widths, weight (P,) passages; strip eta placed at arc length S(y_c) + eta
+        (first order; ``add_at`` with core.wear_mapping.land places them on the surface)."""
+        self.add_at(self.s_of_y(np.asarray(y_contact, float))[:, None] + eta, depth, dy, weight)
+
+    def add_at(self, s_strip, depth, dy, weight):
+        """Add strip depths at arc lengths ``s_strip`` (P, ny).  Area-conserving linear binning."""
+        pos = np.asarray(s_strip, float) / self.ds
+        area = depth * np.asarray(dy, float)[:, None] * np.asarray(weight, float)[:, None]
         i0 = np.floor(pos).astype(int)
         w1 = pos - i0
         n = self.s.size
@@ -251,6 +272,21 @@ class ProfileWear:
         ok1 = (i0 + 1 >= 0) & (i0 + 1 < n)
         np.add.at(self.depth, i0[ok0], (area * (1 - w1))[ok0] / self.ds)
         np.add.at(self.depth, i0[ok1] + 1, (area * w1)[ok1] / self.ds)
+
+    def surface(self):
+        """(s, y, z) samples of the profile on this accumulator's arc-length grid (polyline)."""
+        return wm.surface_samples(self.s, self.y_of_s, self.profile)
+
+    def add_landed(self, body, y_contact, counter_surface, counter_body, y_counter, eta, depth, dy, weight,
+                   surface=None):
+        """Add strip depths placed where each strip meets this surface, the volume of strips out of
+        contact with the counter body moved onto those in contact (core.wear_mapping)."""
+        if np.size(depth) == 0:
+            return
+        surf = self.surface() if surface is None else surface
+        s_pos, d_eff = wm.land(surf, body, np.asarray(y_contact, float), counter_surface, counter_body,
+                               np.asarray(y_counter, float), eta, depth, dy)
+        self.add_at(s_pos, d_eff, dy, weight)
 
     def smoothed(self, sigma: float):
         return smooth_depth(self.depth, self.ds, sigma)
@@ -365,6 +401,7 @@ class LoopSettings:
     field_grid: int = 20                      # FASTSIM grid for the wear fields
     shift_step: float = 2e-4                  # m, contact-table shift step
     apply_threshold: float = 1e-5             # m: smaller accumulated depth stays pending (profile unchanged)
+    groove_tolerance: float = 3e-4            # m: the rail loop stops when a groove this deep forms (rail_groove_depth)
     track: wc.TrackGeometry = field(default_factory=wc.TrackGeometry)
     bogie: wc.BogieParams = field(default_factory=wc.BogieParams)
     elastic: wc.Material = field(default_factory=wc.Material)
@@ -489,6 +526,7 @@ def simulate_rail_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pro
     # passages per day of each (case, wheelset): axles/day * 1/2 (bogie) * 1/2 (wheelset) * fractions
     per_day = traffic.axles_per_day * 0.25 * fs[S_] * fw[W_]                   # per wheelset of the case
     shifts = np.arange(-0.020, 0.022 + 1e-12, st.shift_step)
+    wheel_surfaces = [ProfileWear(w).surface() for w in wheels]     # the fleet's wheels do not wear here
 
     cache: dict = {}
 
@@ -555,11 +593,16 @@ def simulate_rail_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pro
         acc_h = [ProfileWear(highs[p]) for p in range(P)]
         acc_l = [ProfileWear(lows[p]) for p in range(P)]
         for p in range(P):
-            sel = np.flatnonzero(P_ == p)
-            for j in range(2):
+            surf_h, surf_l = acc_h[p].surface(), acc_l[p].surface()
+            for w in range(W):
+                sel = np.flatnonzero((P_ == p) & (W_ == w))
                 wgt = per_day[sel]
-                for k, acc in ((0, acc_h[p]), (1, acc_h[p]), (2, acc_l[p]), (3, acc_l[p])):
-                    acc.add(states.y_rail[sel, j, k], eta[sel, j, k], depth[sel, j, k], dy[sel, j, k], wgt)
+                for j in range(2):
+                    for k, acc, surf in ((0, acc_h[p], surf_h), (1, acc_h[p], surf_h), (2, acc_l[p], surf_l),
+                                         (3, acc_l[p], surf_l)):
+                        acc.add_landed("rail", states.y_rail[sel, j, k], wheel_surfaces[w], "wheel",
+                                       states.y_wheel[sel, j, k], eta[sel, j, k], depth[sel, j, k], dy[sel, j, k],
+                                       wgt, surface=surf)
         rates_h = [a.smoothed(st.smoothing) for a in acc_h]       # m per day
         rates_l = [a.smoothed(st.smoothing) for a in acc_l]
         rmax = max(max(r.max() for r in rates_h), max(r.max() for r in rates_l))
@@ -598,6 +641,12 @@ def simulate_rail_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pro
         if callback is not None:
             callback(steps, done_days, highs, lows, hist[-1])
         reached = hist[-1][key].max() >= limit
+        grooves = [rail_groove_depth(x) for x in highs + lows]
+        if max(grooves) > st.groove_tolerance:
+            k = int(np.argmax(grooves))
+            diag["groove"] = {"day": float(done_days), "step": steps, "depth": float(grooves[k]),
+                              "rail": "high" if k < P else "low", "position": float(pos[k % P])}
+            break
         if done_days >= target_days - 1e-9 and (reached or not run_to_limit):
             break
         if done_days >= target_days - 1e-9:
@@ -690,19 +739,21 @@ def simulate_wheel_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pr
     init = {}
     steps = 0
     table_rail = wc.side_table(wheel, rail, st.track, shifts)   # noqa: F841 (warm the cache)
+    rail_surface = ProfileWear(rail).surface()
     while steps < max_steps and km < total - 1e-6:
         T = wc.TableStack([wc.side_table(prof, rail, st.track, shifts)])
         states, guess, fields = wc.solve_curving(T, T, cases, st.bogie, st.elastic, st.track, guess=guess,
                                                  grid=st.solver_grid, field_grid=st.field_grid)
         depth, eta, dy = _strip_wear(fields, states, st.model, st.wear_material_wheel, st.usfd_mode)
         acc = ProfileWear(prof)
+        surf = acc.surface()
         circ = 2 * np.pi * states.rolling_radius                     # (C, 2, 4)
         for j in range(2):
             for k in range(4):
                 # per metre travelled: strip depth per patch passage / circumference; high and low
                 # wheel each half of the curves
-                acc.add(states.y_wheel[:, j, k], eta[:, j, k], depth[:, j, k] / circ[:, j, k, None], dy[:, j, k],
-                        0.5 * wts)
+                acc.add_landed("wheel", states.y_wheel[:, j, k], rail_surface, "rail", states.y_rail[:, j, k],
+                               eta[:, j, k], depth[:, j, k] / circ[:, j, k, None], dy[:, j, k], 0.5 * wts, surface=surf)
         rate = acc.smoothed(st.smoothing)            # m per km
         if not init:
             circ_cases = X_ == X - 1
@@ -937,16 +988,22 @@ class WearEstimator:
             if not sel.any():
                 continue
             acc = ProfileWear(self._rails[s])
-            acc.add(arr["y_rail"][sel], f.eta[sel], dr[sel], f.dy[sel], np.full(sel.sum(), float(passages)))
-            self._acc_r[s].add(arr["y_rail"][sel], f.eta[sel], dr[sel], f.dy[sel], np.full(sel.sum(), float(passages)))
+            surf_r = acc.surface()
+            surf_w = ProfileWear(self._wheels[s]).surface()
+            yr, yw = arr["y_rail"][sel], arr["y_wheel"][sel]
+            npass = np.full(sel.sum(), float(passages))
+            acc.add_landed("rail", yr, surf_w, "wheel", yw, f.eta[sel], dr[sel], f.dy[sel], npass, surface=surf_r)
+            self._acc_r[s].add_landed("rail", yr, surf_w, "wheel", yw, f.eta[sel], dr[sel], f.dy[sel], npass,
+                                      surface=surf_r)
             d = acc.smoothed(self.smoothing)
             inc_r[s] = (acc.y_of_s(acc.s), d)
             if distance:
                 accw = ProfileWear(self._wheels[s])
                 circ = 2 * np.pi * arr["rolling_radius"][sel]
                 w = float(distance) / circ
-                accw.add(arr["y_wheel"][sel], f.eta[sel], dw[sel], f.dy[sel], w)
-                self._acc_w[s].add(arr["y_wheel"][sel], f.eta[sel], dw[sel], f.dy[sel], w)
+                accw.add_landed("wheel", yw, surf_r, "rail", yr, f.eta[sel], dw[sel], f.dy[sel], w, surface=surf_w)
+                self._acc_w[s].add_landed("wheel", yw, surf_r, "rail", yr, f.eta[sel], dw[sel], f.dy[sel], w,
+                                          surface=surf_w)
                 inc_w[s] = (accw.y_of_s(accw.s), accw.smoothed(self.smoothing))
             self.passages[s] += float(passages)
         if distance:
