@@ -286,3 +286,17 @@ def test_bad_mode_in_a_file_names_the_file_and_the_field(tmp_path):
         read_profile(bad, "rail", interpolation="cubic")
     with pytest.raises(ProfileError, match=r"r\.csv: parameter interpolation must be one of .* got 'spline'"):
         read_profile(path, "rail", interpolation="spline")
+
+
+def test_worn_profiles_are_pchip_from_the_wear_loop_and_over_messages():
+    """remove_material makes PCHIP profiles; a worn Profile.msg comes back PCHIP, a nominal one cubic."""
+    from rail_wear_ros.core import wear_loop as wl
+    from rail_wear_ros.core.profiles import rail_profile
+    from rail_wear_ros.io import messages as M
+    rail = rail_profile("CHN60")
+    acc = wl.ProfileWear(rail)
+    worn, _ = wl.remove_material(rail, acc.s, 1e-4 * np.exp(-0.5 * ((acc.s - acc.s_of_y(-0.03)) / 2e-3) ** 2))
+    assert worn.interpolation == "pchip" and rail.interpolation == "cubic"
+    back = M.profile_from_msg(M.profile_to_msg(worn))
+    assert back.interpolation == "pchip" and back.source == "worn"
+    assert M.profile_from_msg(M.profile_to_msg(rail)).interpolation == "cubic"

@@ -357,9 +357,13 @@ def _point_45(p: Profile) -> tuple[float, float]:
 
 def rail_wear(new: Profile, worn: Profile, convention: str = "EN", vertical_at_y: float | None = None,
               lateral_depth: float | None = None) -> RailWear:
-    """Vertical, gauge-corner (lateral) and 45-degree wear and the worn area (module docstring)."""
+    """Vertical, gauge-corner (lateral) and 45-degree wear and the worn area (module docstring).
+    The new profile is evaluated with the worn one's interpolation (a PCHIP worn profile against a
+    cubic new one would differ by ~1e-11 m on unworn stretches: "wear" of the wrong sign)."""
     _require_rail(new)
     _require_rail(worn)
+    if new.interpolation != worn.interpolation:
+        new = new.with_interpolation(worn.interpolation)
     conv = convention.upper()
     if conv == "EN":
         vy = 0.0 if vertical_at_y is None else vertical_at_y

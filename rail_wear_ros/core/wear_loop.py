@@ -378,7 +378,8 @@ def remove_material(profile: Profile, s_grid, depth, name_suffix: str = "worn") 
     # wear never adds metal: clamp resampling noise to the original surface
     z_orig = wc.poly_z(profile, y_r)
     z_r = np.maximum(z_r, z_orig) if profile.kind == "rail" else np.minimum(z_r, z_orig)
-    new = profile.with_points(y_r, z_r, source="worn",
+    # PCHIP: no cubic-spline overshoot between the closely spaced points of near-vertical worn faces
+    new = profile.with_points(y_r, z_r, source="worn", interpolation="pchip",
                               note=(profile.note if profile.note else "") + ("" if name_suffix in profile.note else
                                                                               "; " + name_suffix))
     # removed area between the curves over the common y range (exact for the two polylines)

@@ -108,14 +108,17 @@ def profile_to_msg(profile: Profile, *, stamp_s: float = 0.0, side: str = "", ch
 
 
 def profile_from_msg(msg: ProfileMsg) -> Profile:
-    """Core Profile from Profile.msg (raises ProfileError naming the profile id on bad points)."""
+    """Core Profile from Profile.msg (raises ProfileError naming the profile id on bad points).
+    Worn profiles (SOURCE_WORN) are interpolated shape-preserving (PCHIP), as the wear loop makes
+    them: the message carries points only, and a cubic spline overshoots on near-vertical worn faces."""
     if msg.kind not in (ProfileMsg.KIND_WHEEL, ProfileMsg.KIND_RAIL):
         raise ValueError(f"profile {msg.profile_id!r}: kind {msg.kind} is not KIND_WHEEL/KIND_RAIL")
     if msg.source >= len(PROFILE_SOURCES):
         raise ValueError(f"profile {msg.profile_id!r}: source {msg.source} is not a SOURCE_* constant")
+    source = PROFILE_SOURCES[msg.source]
     return Profile(np.asarray(msg.y, float), np.asarray(msg.z, float),
                    kind=PROFILE_KINDS[msg.kind], name=msg.profile_id,
-                   source=PROFILE_SOURCES[msg.source], note=msg.note)
+                   source=source, note=msg.note, interpolation="pchip" if source == "worn" else "cubic")
 
 
 def profile_kind(msg: ProfileMsg) -> str:
