@@ -83,6 +83,11 @@ def run(args) -> int:
         doc["reprofiling"]["below_min_flange_thickness"] = [bool(c.flange_thickness_new < cfg.min_flange_thickness)
                                                             for c in rp.cuts]
     doc["simulated_days"] = float(rr_.days[-1])
+    # the rail loop stops when it cuts a groove into a rail head (core.wear_loop.rail_groove_depth):
+    # beyond that day the quasi-static loop is outside its validity and days_to_limit is not predicted
+    g = rr_.diagnostics.get("groove")
+    doc["stopped_by_groove"] = None if g is None else {
+        "day": g["day"], "step": g["step"], "rail": g["rail"], "position_m": g["position"], "depth_mm": g["depth"] * 1e3}
     doc["days_to_limit_extrapolated"] = _extrapolate_limit(rr_, meas, cfg.limit)
     doc["field_interval_reached"] = bool(reached_field)
     # Archard and USFD are linear in k_scale and the step control is in depth, so the worn-profile
@@ -133,6 +138,10 @@ def run(args) -> int:
         print(f"gauge-corner wear after {cfg.field_interval_days:g} days ({rr_.convention}):")
         for k, v in doc["gauge_corner_wear_mm"].items():
             print(f"  {k:>5} m: {v:7.3f} mm")
+        if doc["stopped_by_groove"] is not None:
+            gg = doc["stopped_by_groove"]
+            print(f"rail loop stopped on day {gg['day']:.0f}: a {gg['depth_mm']:.2f} mm groove formed in the {gg['rail']} rail "
+                  f"at {gg['position_m']:g} m (outside the loop's validity; see docs/wear.md)")
         dl = doc["days_to_limit"]
         print(f"days to {cfg.limit * 1e3:.2f} mm: {'not reached' if dl is None else f'{dl:.0f}'} "
               f"(field: replaced every {cfg.field_interval_days:g} days)")
