@@ -460,6 +460,30 @@ def _hermite(u0, h, rw, rm, u):
     return w0 + t * (m0 + t * (c2 + t * c3)), (m0 + t * (2.0 * c2 + 3.0 * t * c3)) / h
 
 
+@njit(cache=True, inline="always")
+def _wheel_point_track(r, a, dzw_i, sgn, shift_s, cphi, sphi, cpsi, spsi, rho, atb, use_psi):
+    """Effective-profile point of the wheel circle (radius r, axial coordinate a, profile slope
+    dzw_i): body-frame pz (the circle angle t solves n.x = 0, see the module docstring) and the
+    track-frame lateral position Y and rotated height qz. One evaluation shared by the grid search
+    and the envelope derivative of ``_zone_min_kernel`` (numpy counterpart: ``_effective_points``)."""
+    if use_psi:
+        C = -(sgn * dzw_i) * spsi * cphi / rho
+        if C > 1.0:
+            C = 1.0
+        elif C < -1.0:
+            C = -1.0
+        t = math.asin(C) - atb
+        px = r * math.sin(t)
+        pz = -r * math.cos(t)
+    else:
+        px = 0.0
+        pz = -r
+    qy = cphi * a - sphi * pz
+    qz = sphi * a + cphi * pz
+    Y = shift_s + spsi * px + cpsi * qy
+    return pz, Y, qz
+
+
 @njit(cache=True)
 def _zone_min_kernel(yw, zw, dzw, r0, ax0, sgn, u0, h, rw, rm, shift, phi, psi, use_psi, zref, i0, i1,
                      k_out, g0_out, gm_out, gp_out, der_out):
@@ -486,23 +510,9 @@ def _zone_min_kernel(yw, zw, dzw, r0, ax0, sgn, u0, h, rw, rm, shift, phi, psi, 
         best = np.inf
         kb = i0
         for i in range(lo, hi + 1):
-            r = r0 + zw[i]
             a = sgn * (ax0 + yw[i])
-            if use_psi:
-                C = -(sgn * dzw[i]) * spsi * cphi / rho
-                if C > 1.0:
-                    C = 1.0
-                elif C < -1.0:
-                    C = -1.0
-                t = math.asin(C) - atb
-                px = r * math.sin(t)
-                pz = -r * math.cos(t)
-            else:
-                px = 0.0
-                pz = -r
-            qy = cphi * a - sphi * pz
-            qz = sphi * a + cphi * pz
-            Y = shift[s] + spsi * px + cpsi * qy
+            _pz, Y, qz = _wheel_point_track(r0 + zw[i], a, dzw[i], sgn, shift[s], cphi, sphi, cpsi, spsi,
+                                            rho, atb, use_psi)
             wr, _m = _hermite(u0, h, rw, rm, sgn * Y)
             gi = wr + (zref + qz)
             g[i] = gi
@@ -514,19 +524,9 @@ def _zone_min_kernel(yw, zw, dzw, r0, ax0, sgn, u0, h, rw, rm, shift, phi, psi, 
         gm_out[s] = g[kb - 1] if kb > lo else np.inf
         gp_out[s] = g[kb + 1] if kb < hi else np.inf
         # envelope derivative at the grid minimum (material point fixed)
-        r = r0 + zw[kb]
         a = sgn * (ax0 + yw[kb])
-        if use_psi:
-            C = -(sgn * dzw[kb]) * spsi * cphi / rho
-            C = min(1.0, max(-1.0, C))
-            t = math.asin(C) - atb
-            px = r * math.sin(t)
-            pz = -r * math.cos(t)
-        else:
-            px = 0.0
-            pz = -r
-        qy = cphi * a - sphi * pz
-        Y = shift[s] + spsi * px + cpsi * qy
+        pz, Y, _qz = _wheel_point_track(r0 + zw[kb], a, dzw[kb], sgn, shift[s], cphi, sphi, cpsi, spsi,
+                                        rho, atb, use_psi)
         _w, m = _hermite(u0, h, rw, rm, sgn * Y)
         dqy = -sphi * a - cphi * pz
         dqz = cphi * a - sphi * pz

@@ -12,39 +12,27 @@ import math
 import numba as nb
 import numpy as np
 
-from .wheel_rail import N_DIAG, wheelset_contact
+from .wheel_rail import N_DIAG, grid_cell, wheelset_contact
 
 N_BODY = 15
 N_RIGID = 7
 N_DOF = 50
+# two-body element kinds (force laws of _two_body_elements)
+E_SPRING_DAMPER, E_MAXWELL, E_BUMP = range(3)
 # scalar slots
 S_V, S_G, S_S0, S_GMOD, S_MU, S_CN, S_RNOM, S_LINEAR, S_KTR, S_CTR, S_NMX = range(11)
 
 
 @nb.njit(cache=True, inline="always")
 def _interp_row(grid, first, step, s, out):
-    n = grid.shape[0]
-    u = (s - first) / step
-    if u < 0.0:
-        u = 0.0
-    if u > n - 1.000001:
-        u = n - 1.000001
-    i = int(u)
-    t = u - i
+    i, t = grid_cell(grid.shape[0], first, step, s)
     for k in range(grid.shape[1]):
         out[k] = grid[i, k] + t * (grid[i + 1, k] - grid[i, k])
 
 
 @nb.njit(cache=True)
 def _interp_pair(grid, first, step, s, p, out):
-    n = grid.shape[0]
-    u = (s - first) / step
-    if u < 0.0:
-        u = 0.0
-    if u > n - 1.000001:
-        u = n - 1.000001
-    i = int(u)
-    t = u - i
+    i, t = grid_cell(grid.shape[0], first, step, s)
     for k in range(grid.shape[2]):
         out[k] = grid[i, p, k] + t * (grid[i + 1, p, k] - grid[i, p, k])
 
@@ -131,6 +119,73 @@ def _bump_force(tab, d):
     return f if d > 0 else -f
 
 
+@nb.njit(cache=True, inline="always")
+def _two_body_elements(kind, el_i, el_f, q, v, x, dx, V, gen, cog, ref, pair_of, arm_ws, pr, bump_tab,
+                       uA, wA, uB, wB, PA, PB, F, FB, rotA, rotB):
+    """Forces of all two-body elements of one kind (``el_i`` rows (A, B), ``el_f`` rows: point pA on
+    body A, point pB on body B, then the kind's data) added to ``gen``. Common to every kind: both
+    points' own-frame motion, B's point in A's frame (pair transform pp), the force F in A's frame
+    on A at pA and its reaction rotated into B's frame on B at pB. Force laws:
+
+    * E_SPRING_DAMPER: 3-D spring-damper, el_f[6:9] = rest offset, [9:12] stiffness, [12:15]
+      damping, [15:18] preload;
+    * E_MAXWELL: Maxwell damper along the unit vector el_f[6:9] (force = state x[2 N_DOF + e],
+      its rate written to dx; el_f[9:13] = series stiffness, c1, v0, c2);
+    * E_BUMP: lateral bump stop, force from ``bump_tab`` at the lateral deflection minus el_f[6]
+      (el_f[6:9] = rest offset d0; [6] is its x component, equal to the lateral one, 0, for the
+      model.py layout).
+
+    uA ... rotB are (3,) scratch arrays of the caller. One call per element list, not per element:
+    the array arguments of a per-element helper (inlined or not) cost NRT reference counting in the
+    hot loop (measured +60 % on the RHS); row views of one scratch array instead of ten arrays, +3 %."""
+    for e in range(el_i.shape[0]):
+        A = el_i[e, 0]
+        B = el_i[e, 1]
+        pA = el_f[e, 0:3]
+        pB = el_f[e, 3:6]
+        ra = _point(q, v, A, arm_ws, pA, uA, wA)
+        rb = _point(q, v, B, arm_ws, pB, uB, wB)
+        rotA[0], rotA[1], rotA[2] = ra
+        rotB[0], rotB[1], rotB[2] = rb
+        pp = pair_of[ref[B]]
+        for k in range(3):
+            PA[k] = cog[A, k] + pA[k] + uA[k]
+            PB[k] = cog[B, k] + pB[k] + uB[k]
+        if kind == E_SPRING_DAMPER:
+            for k in range(3):
+                acc = pr[pp, 9 + k]
+                accv = V * pr[pp, 21 + k]
+                for m in range(3):
+                    acc += pr[pp, 3 * k + m] * PB[m]
+                    accv += pr[pp, 3 * k + m] * wB[m] + V * pr[pp, 12 + 3 * k + m] * PB[m]
+                dlt = acc - PA[k] - el_f[e, 6 + k]
+                dv = accv - wA[k]
+                F[k] = el_f[e, 9 + k] * dlt + el_f[e, 12 + k] * dv + el_f[e, 15 + k]
+        elif kind == E_MAXWELL:
+            vrel = 0.0
+            for k in range(3):
+                accv = V * pr[pp, 21 + k]
+                for m in range(3):
+                    accv += pr[pp, 3 * k + m] * wB[m] + V * pr[pp, 12 + 3 * k + m] * PB[m]
+                vrel += (accv - wA[k]) * el_f[e, 6 + k]
+            Fm = x[2 * N_DOF + e]
+            dx[2 * N_DOF + e] = maxwell_rate(Fm, vrel, el_f[e, 9], el_f[e, 10], el_f[e, 11], el_f[e, 12])
+            for k in range(3):
+                F[k] = Fm * el_f[e, 6 + k]
+        else:
+            acc = pr[pp, 9 + 1]
+            for m in range(3):
+                acc += pr[pp, 3 + m] * PB[m]
+            dly = acc - PA[1] - el_f[e, 6]
+            F[0] = 0.0
+            F[1] = _bump_force(bump_tab, dly)
+            F[2] = 0.0
+        _apply(gen, A, arm_ws, pA, rotA, F)
+        for k in range(3):
+            FB[k] = -(pr[pp, k] * F[0] + pr[pp, 3 + k] * F[1] + pr[pp, 6 + k] * F[2])
+        _apply(gen, B, arm_ws, pB, rotB, FB)
+
+
 @nb.njit(cache=True)
 def rhs(t, x, dx, sc, minv, cog, ref, pair_of, arm_ws, body_off,
         sd_i, sd_f, mx_i, mx_f, rot_i, rot_f, bump_i, bump_f, bump_tab,
@@ -144,7 +199,6 @@ def rhs(t, x, dx, sc, minv, cog, ref, pair_of, arm_ws, body_off,
     s_v = sc[S_S0] + V * t
     q = x[0:N_DOF]
     v = x[N_DOF:2 * N_DOF]
-    nmx = mx_i.shape[0]
     gen = np.zeros((N_BODY, 6))
     # --- frame data per rigid body
     fr = np.zeros((N_RIGID, 4))
@@ -164,65 +218,18 @@ def rhs(t, x, dx, sc, minv, cog, ref, pair_of, arm_ws, body_off,
     wA = np.zeros(3)
     uB = np.zeros(3)
     wB = np.zeros(3)
+    PA = np.zeros(3)
     PB = np.zeros(3)
-    WB = np.zeros(3)
     F = np.zeros(3)
     FB = np.zeros(3)
     rotA = np.zeros(3)
     rotB = np.zeros(3)
-    # --- spring-damper elements (3-D, in A's frame)
-    for e in range(sd_i.shape[0]):
-        A = sd_i[e, 0]
-        B = sd_i[e, 1]
-        pA = sd_f[e, 0:3]
-        pB = sd_f[e, 3:6]
-        ra = _point(q, v, A, arm_ws, pA, uA, wA)
-        rb = _point(q, v, B, arm_ws, pB, uB, wB)
-        rotA[0], rotA[1], rotA[2] = ra
-        rotB[0], rotB[1], rotB[2] = rb
-        pp = pair_of[ref[B]]
-        for k in range(3):
-            PB[k] = cog[B, k] + pB[k] + uB[k]
-        for k in range(3):
-            acc = pr[pp, 9 + k]
-            accv = V * pr[pp, 21 + k]
-            for m in range(3):
-                acc += pr[pp, 3 * k + m] * PB[m]
-                accv += pr[pp, 3 * k + m] * wB[m] + V * pr[pp, 12 + 3 * k + m] * PB[m]
-            dlt = acc - (cog[A, k] + pA[k] + uA[k]) - sd_f[e, 6 + k]
-            dv = accv - wA[k]
-            F[k] = sd_f[e, 9 + k] * dlt + sd_f[e, 12 + k] * dv + sd_f[e, 15 + k]
-        _apply(gen, A, arm_ws, pA, rotA, F)
-        for k in range(3):
-            FB[k] = -(pr[pp, k] * F[0] + pr[pp, 3 + k] * F[1] + pr[pp, 6 + k] * F[2])
-        _apply(gen, B, arm_ws, pB, rotB, FB)
-    # --- Maxwell dampers
-    for e in range(nmx):
-        A = mx_i[e, 0]
-        B = mx_i[e, 1]
-        pA = mx_f[e, 0:3]
-        pB = mx_f[e, 3:6]
-        ra = _point(q, v, A, arm_ws, pA, uA, wA)
-        rb = _point(q, v, B, arm_ws, pB, uB, wB)
-        rotA[0], rotA[1], rotA[2] = ra
-        rotB[0], rotB[1], rotB[2] = rb
-        pp = pair_of[ref[B]]
-        for k in range(3):
-            PB[k] = cog[B, k] + pB[k] + uB[k]
-        vrel = 0.0
-        for k in range(3):
-            accv = V * pr[pp, 21 + k]
-            for m in range(3):
-                accv += pr[pp, 3 * k + m] * wB[m] + V * pr[pp, 12 + 3 * k + m] * PB[m]
-            vrel += (accv - wA[k]) * mx_f[e, 6 + k]
-        Fm = x[2 * N_DOF + e]
-        dx[2 * N_DOF + e] = maxwell_rate(Fm, vrel, mx_f[e, 9], mx_f[e, 10], mx_f[e, 11], mx_f[e, 12])
-        for k in range(3):
-            F[k] = Fm * mx_f[e, 6 + k]
-        _apply(gen, A, arm_ws, pA, rotA, F)
-        for k in range(3):
-            FB[k] = -(pr[pp, k] * F[0] + pr[pp, 3 + k] * F[1] + pr[pp, 6 + k] * F[2])
-        _apply(gen, B, arm_ws, pB, rotB, FB)
+    # --- two-body elements in this order (the sums into gen keep it): spring-dampers (3-D, in A's
+    # frame), Maxwell dampers, rotational elements, lateral bump stops
+    _two_body_elements(E_SPRING_DAMPER, sd_i, sd_f, q, v, x, dx, V, gen, cog, ref, pair_of, arm_ws, pr,
+                       bump_tab, uA, wA, uB, wB, PA, PB, F, FB, rotA, rotB)
+    _two_body_elements(E_MAXWELL, mx_i, mx_f, q, v, x, dx, V, gen, cog, ref, pair_of, arm_ws, pr,
+                       bump_tab, uA, wA, uB, wB, PA, PB, F, FB, rotA, rotB)
     # --- rotational elements (relative rotation about one axis, incl. frame roll difference)
     for e in range(rot_i.shape[0]):
         A = rot_i[e, 0]
@@ -254,30 +261,8 @@ def rhs(t, x, dx, sc, minv, cog, ref, pair_of, arm_ws, body_off,
         else:
             gen[B, 4] -= M
     # --- lateral bump stops
-    for e in range(bump_i.shape[0]):
-        A = bump_i[e, 0]
-        B = bump_i[e, 1]
-        pA = bump_f[e, 0:3]
-        pB = bump_f[e, 3:6]
-        ra = _point(q, v, A, arm_ws, pA, uA, wA)
-        rb = _point(q, v, B, arm_ws, pB, uB, wB)
-        rotA[0], rotA[1], rotA[2] = ra
-        rotB[0], rotB[1], rotB[2] = rb
-        pp = pair_of[ref[B]]
-        for k in range(3):
-            PB[k] = cog[B, k] + pB[k] + uB[k]
-        acc = pr[pp, 9 + 1]
-        for m in range(3):
-            acc += pr[pp, 3 + m] * PB[m]
-        dly = acc - (cog[A, 1] + pA[1] + uA[1]) - bump_f[e, 6]
-        fb = _bump_force(bump_tab, dly)
-        F[0] = 0.0
-        F[1] = fb
-        F[2] = 0.0
-        _apply(gen, A, arm_ws, pA, rotA, F)
-        for k in range(3):
-            FB[k] = -(pr[pp, k] * F[0] + pr[pp, 3 + k] * F[1] + pr[pp, 6 + k] * F[2])
-        _apply(gen, B, arm_ws, pB, rotB, FB)
+    _two_body_elements(E_BUMP, bump_i, bump_f, q, v, x, dx, V, gen, cog, ref, pair_of, arm_ws, pr,
+                       bump_tab, uA, wA, uB, wB, PA, PB, F, FB, rotA, rotB)
     # --- speed-holding tie on the car body
     gen[0, 0] += -sc[S_KTR] * q[0] - sc[S_CTR] * v[0]
     # --- wheel-rail contact

@@ -230,6 +230,26 @@ def _she(fx, fy, mz, mu_n):
     return fx * e, fy * e, mz * e, e
 
 
+@nb.njit(cache=True, inline="always")
+def grid_cell(n, first, step, s):
+    """Cell i and fraction t of ``s`` on a uniform grid of n nodes (first, step), clamped to
+    [first, last node); linear interpolation is then ``v[i] + t (v[i + 1] - v[i])``. Shared by the
+    contact-table lookup below and the frame / pair / irregularity grids of ``kernel.rhs``."""
+    u = (s - first) / step
+    if u < 0.0:
+        u = 0.0
+    if u > n - 1.000001:
+        u = n - 1.000001
+    i = int(u)
+    return i, u - i
+
+
+@nb.njit(cache=True, inline="always")
+def _lerp(row0, row1, t, f):
+    """Field f linearly interpolated between two table rows."""
+    return row0[f] + t * (row1[f] - row0[f])
+
+
 @nb.njit(cache=True)
 def wheelset_contact(tab, y_first, step, y_rel, z_rel, phi_rel, ydot_rel, zdot_rel, phidot_rel,
                      xdot, ydot, zdot, phidot, psi, psidot, psi_rel, betadot, V, kappa, dgauge,
@@ -237,14 +257,7 @@ def wheelset_contact(tab, y_first, step, y_rel, z_rel, phi_rel, ydot_rel, zdot_r
     """Contact forces of one wheelset. Writes the resultant on the wheelset (track frame:
     Fx, Fy, Fz, Mx, My, Mz about the wheelset centre) to ``force`` and per-point diagnostics to
     ``diag[2 sides, 2 zones, N_DIAG]``."""
-    n = tab.shape[0]
-    u = (y_rel - y_first) / step
-    if u < 0.0:
-        u = 0.0
-    if u > n - 1.000001:
-        u = n - 1.000001
-    i = int(u)
-    t = u - i
+    i, t = grid_cell(tab.shape[0], y_first, step, y_rel)
     for k in range(6):
         force[k] = 0.0
     Omega = V / r_nom + betadot
@@ -254,17 +267,17 @@ def wheelset_contact(tab, y_first, step, y_rel, z_rel, phi_rel, ydot_rel, zdot_r
         for zone in range(2):
             row0 = tab[i, side, zone]
             row1 = tab[i + 1, side, zone]
-            geff = row0[F_GEFF] + t * (row1[F_GEFF] - row0[F_GEFF])
-            dgdy = row0[F_DGDY] + t * (row1[F_DGDY] - row0[F_DGDY])
-            eta = row0[F_ETA] + t * (row1[F_ETA] - row0[F_ETA])
-            zeta = row0[F_ZETA] + t * (row1[F_ZETA] - row0[F_ZETA])
-            delta = row0[F_DELTA] + t * (row1[F_DELTA] - row0[F_DELTA])
-            r = row0[F_R] + t * (row1[F_R] - row0[F_R])
+            geff = _lerp(row0, row1, t, F_GEFF)
+            dgdy = _lerp(row0, row1, t, F_DGDY)
+            eta = _lerp(row0, row1, t, F_ETA)
+            zeta = _lerp(row0, row1, t, F_ZETA)
+            delta = _lerp(row0, row1, t, F_DELTA)
+            r = _lerp(row0, row1, t, F_R)
             d = diag[side, zone]
             for k in range(N_DIAG):
                 d[k] = 0.0
-            d[D_YW] = row0[F_YW] + t * (row1[F_YW] - row0[F_YW])
-            d[D_YR] = row0[F_YR] + t * (row1[F_YR] - row0[F_YR])
+            d[D_YW] = _lerp(row0, row1, t, F_YW)
+            d[D_YR] = _lerp(row0, row1, t, F_YR)
             d[D_DELTA] = delta
             if row0[F_GAPV] >= 0.5 * 1.0 or row1[F_GAPV] >= 0.5:
                 continue
@@ -276,17 +289,17 @@ def wheelset_contact(tab, y_first, step, y_rel, z_rel, phi_rel, ydot_rel, zdot_r
                 d[D_PEN] = p
                 continue
             pdot = -(dgdy * ydot_rel + zdot_rel + phidot_rel * eta) * cd
-            KH = row0[F_KH] + t * (row1[F_KH] - row0[F_KH])
+            KH = _lerp(row0, row1, t, F_KH)
             N = KH * p * math.sqrt(p) + cn * pdot
             if N <= 0.0:
                 d[D_PEN] = p
                 continue
-            a1 = row0[F_A1] + t * (row1[F_A1] - row0[F_A1])
-            b1 = row0[F_B1] + t * (row1[F_B1] - row0[F_B1])
-            c11 = row0[F_C11] + t * (row1[F_C11] - row0[F_C11])
-            c22 = row0[F_C22] + t * (row1[F_C22] - row0[F_C22])
-            c23 = row0[F_C23] + t * (row1[F_C23] - row0[F_C23])
-            c33 = row0[F_C33] + t * (row1[F_C33] - row0[F_C33])
+            a1 = _lerp(row0, row1, t, F_A1)
+            b1 = _lerp(row0, row1, t, F_B1)
+            c11 = _lerp(row0, row1, t, F_C11)
+            c22 = _lerp(row0, row1, t, F_C22)
+            c23 = _lerp(row0, row1, t, F_C23)
+            c33 = _lerp(row0, row1, t, F_C33)
             n13 = N ** (1.0 / 3.0)
             a = a1 * n13
             b = b1 * n13
