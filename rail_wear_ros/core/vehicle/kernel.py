@@ -131,9 +131,9 @@ def _two_body_elements(kind, el_i, el_f, q, v, x, dx, V, gen, cog, ref, pair_of,
       damping, [15:18] preload;
     * E_MAXWELL: Maxwell damper along the unit vector el_f[6:9] (force = state x[2 N_DOF + e],
       its rate written to dx; el_f[9:13] = series stiffness, c1, v0, c2);
-    * E_BUMP: lateral bump stop, force from ``bump_tab`` at the lateral deflection minus el_f[6]
-      (el_f[6:9] = rest offset d0; [6] is its x component, equal to the lateral one, 0, for the
-      model.py layout).
+    * E_BUMP: lateral bump stop, force from ``bump_tab`` at the lateral deflection minus the rest
+      lateral offset el_f[7] (el_f[6:9] = rest offset d0; it was el_f[6], the x component --
+      the same value, 0, for the model.py layout, so results are unchanged).
 
     uA ... rotB are (3,) scratch arrays of the caller. One call per element list, not per element:
     the array arguments of a per-element helper (inlined or not) cost NRT reference counting in the
@@ -176,7 +176,7 @@ def _two_body_elements(kind, el_i, el_f, q, v, x, dx, V, gen, cog, ref, pair_of,
             acc = pr[pp, 9 + 1]
             for m in range(3):
                 acc += pr[pp, 3 + m] * PB[m]
-            dly = acc - PA[1] - el_f[e, 6]
+            dly = acc - PA[1] - el_f[e, 7]          # minus the rest lateral offset d0_y (el_f = pA, pB, d0)
             F[0] = 0.0
             F[1] = _bump_force(bump_tab, dly)
             F[2] = 0.0
