@@ -99,3 +99,11 @@ def test_bogie_change_effects_with_a_model_stub():
     assert fx["attack_angle_change"] == (pytest.approx(-0.005), "rad")
     assert fx["lateral_force_high_rail_change"][0] == pytest.approx(-15000.0)
     assert fx["flange_force_high_rail_change"][0] == pytest.approx(-7500.0)
+
+
+def test_remaining_life_beyond_the_horizon_is_not_a_day_count():
+    """A new rail with a wear rate of 1e-4 um/day: no '10^14 days left' in the message."""
+    (a,) = adv.rail_advisories("r", gauge_corner_wear=1e-5, wear_rate_per_day=1e-10)
+    assert "not reached within 100 years" in a.message and "days left" not in a.message
+    (a,) = adv.rail_advisories("r", gauge_corner_wear=0.005, wear_rate_per_day=1e-5)
+    assert "days left" in a.message

@@ -110,6 +110,10 @@ class DynamicsLimits:
 
 
 # -- helpers --------------------------------------------------------------------------------
+#: days; a remaining life beyond this is reported as "not within N years", not as a day count
+HORIZON_DAYS = 100 * 365.25
+
+
 def days_to_limit(current: float, limit: float, rate_per_day: float) -> float:
     """Days until ``current`` grows to ``limit`` at ``rate_per_day`` (0 if reached, inf if not growing)."""
     if not _finite(current, limit, rate_per_day):
@@ -241,8 +245,13 @@ def rail_advisories(subject: str, *, gauge_corner_wear: float, wear_rate_per_day
     if _finite(days):
         ev["days_to_limit"] = (days, "days")
     fx = _q(effects)
-    left = f", {days:.0f} days left at {wear_rate_per_day * 1e6:.1f} um/day" if _finite(days) and days > 0 \
-        and math.isfinite(days) else ""
+    if _finite(days) and days > 0 and math.isfinite(days) and days <= HORIZON_DAYS:
+        left = f", {days:.0f} days left at {wear_rate_per_day * 1e6:.1f} um/day"
+    elif _finite(days) and days > HORIZON_DAYS:      # incl. no growth: no day count of 10^14
+        left = (f", wear rate {wear_rate_per_day * 1e6:.2f} um/day: the limit is not reached within "
+                f"{HORIZON_DAYS / 365.25:.0f} years")
+    else:
+        left = ""
     if gauge_corner_wear >= limits.gauge_corner_wear_limit:
         sev, msg = "alarm", "at or beyond the replacement limit"
     elif gauge_corner_wear >= limits.gauge_corner_wear_warning or (_finite(days) and days < limits.days_warning):
