@@ -154,6 +154,8 @@ def _contact_mechanics(rr_, cfg) -> dict:
     """Eq. (3)/(4) quantities of the front bogie's leading wheelset, first speed class, first wheel
     state, on the new rails (the initial contact states of the rail loop), per curve position."""
     from rail_wear_ros.core import wear as W
+    from rail_wear_ros.core.wear_contact import (HIGH_FLANGE as F_, HIGH_TREAD as T_, HIGH_TREAD2 as T2_,
+                                                 LOW_TREAD as LOW_T_)
     st = rr_.diagnostics.get("initial_states")
     if st is None:
         return {}
@@ -165,22 +167,28 @@ def _contact_mechanics(rr_, cfg) -> dict:
         g = st.contact_angle[c, 0]
         fy = st.fy[c, 0]
         psi = float(st.attack_angle[c, 0])
-        sa = W.sliding_arm_from_geometry(st.rolling_radius[c, 0, 0], st.rolling_radius[c, 0, 1], st.y_wheel[c, 0, 0],
-                                         st.y_wheel[c, 0, 1], psi, st.contact_angle[c, 0, 0], st.contact_angle[c, 0, 1])
-        eq3 = W.lateral_force_eq3(N[1], N[0], fy[0], g[0], g[1]) - fy[1] * np.cos(g[1])
+        # A = main tread point, B = flange point (paper notation); the second tread point (none or
+        # unloaded on new rails) enters Eq. (3) through the general n-point sum
+        sa = W.sliding_arm_from_geometry(st.rolling_radius[c, 0, T_], st.rolling_radius[c, 0, F_],
+                                         st.y_wheel[c, 0, T_], st.y_wheel[c, 0, F_], psi,
+                                         st.contact_angle[c, 0, T_], st.contact_angle[c, 0, F_])
+        eq3 = (W.lateral_force_eq3(N[F_], N[T_], fy[T_], g[T_], g[F_]) - fy[F_] * np.cos(g[F_])
+               + N[T2_] * np.sin(g[T2_]) - fy[T2_] * np.cos(g[T2_]))
         tg = W.t_gamma(st.fx[c, 0], st.fy[c, 0], st.xi_x[c, 0], st.xi_y[c, 0])
         out[f"{x:g}"] = {
             "speed_kmh": float(st.speed[c] * 3.6), "attack_angle_rad": psi,
             "shift_mm": float(st.shift[c, 0] * 1e3),
-            "tread_normal_force_kn": float(N[0] / 1e3), "flange_normal_force_kn": float(N[1] / 1e3),
-            "tread_contact_angle_deg": float(np.degrees(g[0])), "flange_contact_angle_deg": float(np.degrees(g[1])),
+            "tread_normal_force_kn": float(N[T_] / 1e3), "flange_normal_force_kn": float(N[F_] / 1e3),
+            "second_tread_normal_force_kn": float(N[T2_] / 1e3),
+            "tread_contact_angle_deg": float(np.degrees(g[T_])), "flange_contact_angle_deg": float(np.degrees(g[F_])),
             "lateral_force_high_rail_eq3_kn": float(eq3 / 1e3),
             "lateral_force_high_rail_kn": float(st.lateral_force_rail[c, 0, 0] / 1e3),
-            "sliding_arm_mm": float(sa.b * 1e3) if N[1] > 0 else 0.0,
+            "sliding_arm_mm": float(sa.b * 1e3) if N[F_] > 0 else 0.0,
             "sliding_arm_d_mm": float(sa.d * 1e3), "sliding_arm_h_mm": float(sa.h * 1e3),
-            "flange_frictional_work_j_per_m": float(W.flange_frictional_work(N[1], cfg.traffic.friction, sa.b,
-                                                                              st.rolling_radius[c, 0, 0])),
-            "t_gamma_n": [float(v) for v in tg[:2]] + [float(tg[2])],
+            "flange_frictional_work_j_per_m": float(W.flange_frictional_work(N[F_], cfg.traffic.friction, sa.b,
+                                                                              st.rolling_radius[c, 0, T_])),
+            "t_gamma_n": [float(tg[T_]), float(tg[F_]), float(tg[LOW_T_])],
+            "second_tread_t_gamma_n": float(tg[T2_]),
         }
     return out
 

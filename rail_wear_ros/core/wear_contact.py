@@ -11,8 +11,17 @@ Contact geometry (``side_table``), per side, wheelset roll neglected (second ord
 position), rail inclination applied as a rotation of the rail profile:
   * a common lateral grid Y (side frame: Y outward from the track centre, origin at the rail crown
     centre, Z down), vertical gap g(Y) = Z_rail(Y) - z_wheel(Y - offset(shift));
-  * tread point = min of g over the tread zone of the wheel, flange point = min over the flange
+  * tread point A = min of g over the tread zone of the wheel, flange point = min over the flange
     zone (wheel contact angle above ``FLANGE_ZONE_ANGLE``); flange separation (g_f - g_t) cos(gamma_f);
+  * second tread point B = the lowest genuine local minimum of g in the tread zone at least
+    ``SECOND_TREAD_MIN_DISTANCE`` (lateral) from A (none: B carries no load; between 2 and 3 mm
+    from A its gap carries a penalty, and on the rows around those with a B its position is carried
+    as an ordinary point with its true gap, so that its load changes continuously with the shift).
+    On a worn head with a groove under A, B is the crown shoulder beside the groove, which a real
+    wheel touches as soon as the groove is deeper than the elastic approach; the three points of a
+    wheel share its load by their elastic penetrations (``_share_load``), each with its own Hertz
+    patch, creepages (rolling radius at its own wheel y) and FASTSIM field.  ``TableStack.lookup``
+    matches A and B between table rows by lateral position before interpolating;
   * flange-contact shift s_fc = the shift at which the separation closes (the flange is treated as a
     rigid lateral stop, as in the paper's hypothesis "the tread supports the vertical force, the
     flange the lateral force").
@@ -34,12 +43,20 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.ndimage import minimum_filter1d
 
 from .hertz import hertz_curvatures, hertz_patch
 from .profiles import Profile
 from .wear import FLANGE_ANGLE, fastsim_fields, fastsim_forces
 
 FLANGE_ZONE_ANGLE = np.deg2rad(40.0)   # rad: wheel points steeper than this belong to the flange zone
+SECOND_TREAD_MIN_DISTANCE = 3e-3       # m: lateral distance of the second tread point B from A (full weight)
+SECOND_TREAD_FADE_DISTANCE = 2e-3      # m: no B closer to A than this; in between B's gap carries a penalty
+SECOND_TREAD_PENALTY = 3e-5            # m: scale of that penalty (continuous fade-in, see _second_tread_index)
+SECOND_TREAD_WINDOW = 5e-4             # m: B must be the minimum of the gap over +- this (no sampling ripples)
+SECOND_TREAD_PROMINENCE = 1e-6         # m: the gap must rise at least this much above g_B between A and B
+SECOND_TREAD_CARRY_ROWS = 10           # table rows (shift steps) over which a B is carried as a continuation point
+SECOND_TREAD_CARRY_RAMP = 5e-5         # m per row beyond the first: gap penalty of a carried point (fades it out)
 G_ACC = 9.81
 _DEBUG = False
 
@@ -77,6 +94,14 @@ class SideTable:
     flange_radius: np.ndarray
     flange_curv_wheel: np.ndarray
     flange_curv_rail: np.ndarray
+    tread2_y_wheel: np.ndarray        # second tread point B (module doc); A's geometry where there is none
+    tread2_y_rail: np.ndarray
+    tread2_angle: np.ndarray
+    tread2_radius: np.ndarray
+    tread2_curv_wheel: np.ndarray
+    tread2_curv_rail: np.ndarray
+    tread2_gap: np.ndarray            # m, vertical separation of B from the lowest point plus its distance
+                                      #    penalty (``_second_tread_index``, ``_carry_second_point``; inf: no B)
     tread_gap: np.ndarray             # m, vertical separation of the tread-zone point from the lowest point (>= 0)
     flange_gap: np.ndarray            # m, same for the flange-zone point (inf: no flange-zone candidate)
     flange_separation: np.ndarray     # m, normal separation flange point - tread point (<= 0: flange touches first)
@@ -157,6 +182,99 @@ def _wheel_samples(wheel: Profile, step: float = 2e-5):
     return out
 
 
+def _distance_penalty(dist):
+    """Gap penalty (m) of a second tread point at lateral distance ``dist`` from A: inf at
+    SECOND_TREAD_FADE_DISTANCE, 0 from SECOND_TREAD_MIN_DISTANCE on (B fades in continuously instead of
+    switching on with a finite load as it separates from A)."""
+    D0, D, P = SECOND_TREAD_FADE_DISTANCE, SECOND_TREAD_MIN_DISTANCE, SECOND_TREAD_PENALTY
+    dist = np.asarray(dist, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(dist >= D, 0.0, np.where(dist > D0, P * (D - dist) / (dist - D0), np.inf))
+
+
+def _second_tread_index(gap, tread_zone, Y, it, step):
+    """Second tread point B per shift row (see module doc): grid index, whether there is one, and the
+    distance penalty (m) added to its gap.
+
+    ``gap`` (n_shift, n_Y) is the full vertical gap (inf where the wheel does not cover Y), ``it`` the
+    index of A.  Candidates: tread-zone grid points that are the minimum of the gap over
+    +- SECOND_TREAD_WINDOW (window entirely on the wheel), more than SECOND_TREAD_FADE_DISTANCE
+    (lateral) from A, separated from A by a hump of the gap (largest gap between A and the point)
+    at least SECOND_TREAD_PROMINENCE above it.  B = the candidate with the lowest gap plus
+    ``_distance_penalty``.  (B may lie near the flange point, as A may: the flange zone is an angle
+    class, and the A/flange pair shares load the same way.)"""
+    n, m = gap.shape
+    w = max(1, int(round(SECOND_TREAD_WINDOW / step)))
+    fin = np.isfinite(gap)
+    wmin = minimum_filter1d(np.where(fin, gap, np.inf), 2 * w + 1, axis=1, mode="constant", cval=-np.inf)
+    allfin = minimum_filter1d(fin.view(np.uint8), 2 * w + 1, axis=1, mode="constant", cval=0).astype(bool)
+    rr, cc = np.nonzero(tread_zone & allfin & (gap <= wmin))
+    ib, has, pen_b = np.zeros(n, np.int64), np.zeros(n, bool), np.zeros(n)
+    dist = np.abs(Y[cc] - Y[it[rr]])
+    keep = dist > SECOND_TREAD_FADE_DISTANCE
+    rr, cc, dist = rr[keep], cc[keep], dist[keep]
+    if rr.size == 0:
+        return ib, has, pen_b
+    # the largest gap between A and each candidate (segment maxima of the flattened rows)
+    lo, hi = np.minimum(it[rr], cc), np.maximum(it[rr], cc)
+    seg = np.empty(2 * rr.size, np.int64)
+    seg[0::2], seg[1::2] = rr * m + lo, rr * m + hi + 1
+    hump = np.maximum.reduceat(np.append(gap.ravel(), -np.inf), seg)[0::2]
+    g = gap[rr, cc]
+    ok = hump - g >= SECOND_TREAD_PROMINENCE
+    rr, cc, g, dist = rr[ok], cc[ok], g[ok], dist[ok]
+    if rr.size == 0:
+        return ib, has, pen_b
+    pen = _distance_penalty(dist)
+    score = g + pen
+    order = np.lexsort((score, rr))
+    first = order[np.concatenate(([True], np.diff(rr[order]) > 0))]
+    ib[rr[first]], has[rr[first]], pen_b[rr[first]] = cc[first], True, pen[first]
+    return ib, has, pen_b
+
+
+def _carry_second_point(gap, tread_zone, Y, Ya, Yb, gb, has_b):
+    """Second tread point per row with continuation points (see side_table).  Candidates for row k:
+    its own B (gap ``gb``, penalised) and the points A and B of the nearest row(s) with a B on either
+    side (at most SECOND_TREAD_CARRY_ROWS away), evaluated on row k's gap at their lateral position
+    plus the distance penalty from row k's A and SECOND_TREAD_CARRY_RAMP per row beyond the first
+    (the immediate neighbours keep their true gap: continuity where a minimum forms; farther rows
+    fade the carried point out); the lowest wins.  A second minimum that forms, merges
+    with A or loses out to another one between two rows is thereby followed by a point with its
+    true separation instead of appearing / vanishing with a finite load (which stalls the curving
+    solver).  Returns (Y, gap), nan / inf where there is none."""
+    n = gap.shape[0]
+    Yc = np.where(has_b, Yb, np.nan)
+    gc = np.where(has_b, gb, np.inf)
+    real = np.flatnonzero(has_b)
+    if real.size == 0:
+        return Yc, gc
+    k = np.arange(n)
+    pos = np.searchsorted(real, k)                                  # first real row >= k
+    below = real[np.clip(pos - 1, 0, real.size - 1)]                # nearest real row < k (if pos > 0)
+    pos_hi = np.searchsorted(real, k, side="right")
+    above = real[np.clip(pos_hi, 0, real.size - 1)]                 # nearest real row > k (if pos_hi < size)
+    ok_lo = (pos > 0) & (k - below <= SECOND_TREAD_CARRY_ROWS)
+    ok_hi = (pos_hi < real.size) & (above - k <= SECOND_TREAD_CARRY_ROWS)
+    src = np.stack([below, below, above, above], axis=1)                    # (n, 4)
+    ok = np.stack([ok_lo, ok_lo, ok_hi, ok_hi], axis=1)
+    y = np.stack([Ya[below], Yb[below], Ya[above], Yb[above]], axis=1)
+    ramp = SECOND_TREAD_CARRY_RAMP * (np.abs(src - k[:, None]) - 1)
+    pen = _distance_penalty(np.abs(y - Ya[:, None])) + ramp
+    j = np.clip(np.searchsorted(Y, y), 1, Y.size - 1)
+    kk = np.broadcast_to(k[:, None], j.shape)
+    ok &= np.isfinite(pen) & tread_zone[kk, j - 1] & tread_zone[kk, j]
+    t = (y - Y[j - 1]) / (Y[j] - Y[j - 1])
+    with np.errstate(invalid="ignore"):
+        g = np.where(ok, gap[kk, j - 1] * (1 - t) + gap[kk, j] * t + pen, np.inf)
+    best = np.argmin(g, axis=1)
+    gbest = g[k, best]
+    better = gbest < gc - 1e-12
+    Yc = np.where(better, y[k, best], Yc)
+    gc = np.where(better, gbest, gc)
+    return Yc, gc
+
+
 def side_table(wheel: Profile, rail: Profile, geom: TrackGeometry = TrackGeometry(),
                shifts=None, step: float = 1e-4, rail_reference: Profile | None = None) -> SideTable:
     """Contact points for wheel shifts toward this rail (see module doc).  ``rail_reference`` fixes
@@ -206,6 +324,16 @@ def side_table(wheel: Profile, rail: Profile, geom: TrackGeometry = TrackGeometr
 
     Yt, gt = refine(g_t, it)
     Yf, gf = refine(g_f, jf)
+    tz = ~flange_zone & inside
+    ib, has_b, pen_b = _second_tread_index(gap, tz, Y, it, step)
+    Yb, gb = refine(g_t, ib)
+    has_b &= np.isfinite(gb)
+    gb = gb + pen_b
+    # neighbouring rows' tread points are carried as ordinary points with their true gap (the load
+    # of the second contact then changes continuously with the shift)
+    Yc, gb = _carry_second_point(gap, tz, Y, Yt, Yb, gb, has_b)
+    has_b = np.isfinite(gb)
+    Yb = np.where(has_b, Yc, Yt)
 
     def props(Yc):
         ywk = Yc - off
@@ -215,6 +343,7 @@ def side_table(wheel: Profile, rail: Profile, geom: TrackGeometry = TrackGeometr
                     curv_wheel=window_curvature(wheel, ywk), curv_rail=window_curvature(rail, yro))
 
     pt, pf = props(Yt), props(np.where(np.isfinite(gf), Yf, Yt))
+    pb = props(np.where(has_b, Yb, Yt))
     gmin = np.minimum(gt, np.where(np.isfinite(gf), gf, np.inf))
     with np.errstate(invalid="ignore"):
         sep = np.where(has_f & np.isfinite(gf), (gf - gt) * np.cos(pf["angle"]), np.inf)
@@ -232,13 +361,18 @@ def side_table(wheel: Profile, rail: Profile, geom: TrackGeometry = TrackGeometr
                      tread_radius=pt["radius"], tread_curv_wheel=pt["curv_wheel"], tread_curv_rail=pt["curv_rail"],
                      flange_y_wheel=pf["y_wheel"], flange_y_rail=pf["y_rail"], flange_angle=pf["angle"],
                      flange_radius=pf["radius"], flange_curv_wheel=pf["curv_wheel"], flange_curv_rail=pf["curv_rail"],
+                     tread2_y_wheel=pb["y_wheel"], tread2_y_rail=pb["y_rail"], tread2_angle=pb["angle"],
+                     tread2_radius=pb["radius"], tread2_curv_wheel=pb["curv_wheel"], tread2_curv_rail=pb["curv_rail"],
+                     tread2_gap=np.where(has_b, gb - gmin, np.inf),
                      tread_gap=gt - gmin, flange_gap=np.where(np.isfinite(gf), gf - gmin, np.inf),
                      flange_separation=sep, flange_contact_shift=s_fc)
 
 
 _TABLE_FIELDS = ("tread_gap", "flange_gap", "tread_y_wheel", "tread_y_rail", "tread_angle", "tread_radius", "tread_curv_wheel",
                  "tread_curv_rail", "flange_y_wheel", "flange_y_rail", "flange_angle", "flange_radius",
-                 "flange_curv_wheel", "flange_curv_rail")
+                 "flange_curv_wheel", "flange_curv_rail", "tread2_gap", "tread2_y_wheel", "tread2_y_rail",
+                 "tread2_angle", "tread2_radius", "tread2_curv_wheel", "tread2_curv_rail")
+_TREAD_PAIRS = tuple((f, "tread2_" + f[len("tread_"):]) for f in _TABLE_FIELDS if f.startswith("tread_"))
 
 
 class TableStack:
@@ -251,6 +385,7 @@ class TableStack:
                 raise ValueError("TableStack: all tables need the same shift grid")
         self.data = {f: np.stack([np.where(np.isfinite(getattr(t, f)), getattr(t, f), 1.0) for t in tables])
                      for f in _TABLE_FIELDS}
+        self.has_b = np.stack([np.isfinite(t.tread2_gap) for t in tables])
         self.s_fc = np.array([t.flange_contact_shift for t in tables])
         # largest useful shift: where the lowest point's contact angle peaks after the flange touches
         # (beyond it the contact runs up the flange with a falling angle: the flange-climb branch)
@@ -270,12 +405,34 @@ class TableStack:
         self.climb_shift = np.array(cs)
 
     def lookup(self, idx, shift):
+        """Fields at ``shift`` (linear between the two neighbouring table rows).  The two tread points
+        are matched between the rows by lateral position before interpolating: where the global
+        minimum jumps from one tread contact to the other (a two-point contact whose lower point
+        changes, e.g. beside a worn hollow), A of one row is B of the next -- interpolating A itself
+        would put a contact in the hollow between them, where neither profile touches."""
         s = np.clip(shift, self.shifts[0], self.shifts[-1])
         ds = self.shifts[1] - self.shifts[0]
         u = (s - self.shifts[0]) / ds
         i0 = np.clip(np.floor(u).astype(int), 0, self.shifts.size - 2)
+        i1 = i0 + 1
         w = u - i0
-        return {f: (1 - w) * v[idx, i0] + w * v[idx, i0 + 1] for f, v in self.data.items()}
+        d = self.data
+        out = {f: (1 - w) * v[idx, i0] + w * v[idx, i1] for f, v in d.items()}
+        h0, h1 = self.has_b[idx, i0], self.has_b[idx, i1]
+        if not (h0 | h1).any():
+            return out
+        ya0, ya1 = d["tread_y_rail"][idx, i0], d["tread_y_rail"][idx, i1]
+        yb0, yb1 = d["tread2_y_rail"][idx, i0], d["tread2_y_rail"][idx, i1]
+        D = SECOND_TREAD_MIN_DISTANCE                  # cost of an unmatched point
+        same = np.abs(ya0 - ya1) + np.where(h0 & h1, np.abs(yb0 - yb1), np.where(h0 | h1, D, 0.0))
+        cross = np.where(h1, np.abs(ya0 - yb1), D) + np.where(h0, np.abs(yb0 - ya1), D)
+        sw = (h0 | h1) & (cross < same)
+        if sw.any():
+            for fa, fb in _TREAD_PAIRS:
+                a1, b1 = d[fa][idx, i1], d[fb][idx, i1]
+                out[fa] = (1 - w) * d[fa][idx, i0] + w * np.where(sw, b1, a1)
+                out[fb] = (1 - w) * d[fb][idx, i0] + w * np.where(sw, a1, b1)
+        return out
 
 
 def rolling_radius_difference(high: SideTable, low: SideTable):
@@ -339,15 +496,21 @@ class CurvingCases:
     friction: np.ndarray        # (C,)
 
 
-POINTS = ("high_tread", "high_flange", "low_tread", "low_flange")
-POINT_SIDE = np.array([0, 0, 1, 1])      # 0 = high rail, 1 = low rail
-POINT_ZONE = np.array([0, 1, 0, 1])      # 0 = tread zone, 1 = flange zone
+# Contact-point layout of ContactStates (last axis) and of the patch fields.  The first four keep
+# their historical indices; the second tread points (module doc) are appended.
+POINTS = ("high_tread", "high_flange", "low_tread", "low_flange", "high_tread2", "low_tread2")
+HIGH_TREAD, HIGH_FLANGE, LOW_TREAD, LOW_FLANGE, HIGH_TREAD2, LOW_TREAD2 = range(6)
+N_POINTS = len(POINTS)
+POINT_SIDE = np.array([0, 0, 1, 1, 0, 1])      # 0 = high rail, 1 = low rail
+POINT_ZONE = np.array([0, 1, 0, 1, 0, 0])      # 0 = tread zone, 1 = flange zone
+POINT_SECOND = np.array([False, False, False, False, True, True])   # second tread point B
+SIDE_POINTS = (np.flatnonzero(POINT_SIDE == 0), np.flatnonzero(POINT_SIDE == 1))   # (tread, flange, tread2) per side
 
 
 @dataclass
 class ContactStates:
-    """Per case (C), per wheelset (2: leading, trailing), per point (4, see POINTS)."""
-    normal_force: np.ndarray     # (C, 2, 3) N
+    """Per case (C), per wheelset (2: leading, trailing), per point (N_POINTS, see POINTS)."""
+    normal_force: np.ndarray     # (C, 2, N_POINTS) N
     xi_x: np.ndarray
     xi_y: np.ndarray
     spin: np.ndarray             # 1/m
@@ -409,16 +572,17 @@ class _Evaluator:
         self.e0, self.r0, self.grid = e0, r0, grid
 
     def points(self, y, idx):
-        """Geometry of the 4 points per wheelset: dict of (C, 2, 4) arrays."""
+        """Geometry of the N_POINTS points per wheelset (layout POINTS): dict of (C, 2, N_POINTS) arrays."""
         pair = self.c.pair[idx][:, None]
         hi = self.h.lookup(pair, y)
         lo = self.l.lookup(pair, -y)
-        def st(key_t, key_f):
-            return np.stack([hi[key_t], hi[key_f], lo[key_t], lo[key_f]], axis=-1)
-        return dict(gap=st("tread_gap", "flange_gap"), angle=st("tread_angle", "flange_angle"),
-                    radius=st("tread_radius", "flange_radius"), y_wheel=st("tread_y_wheel", "flange_y_wheel"),
-                    y_rail=st("tread_y_rail", "flange_y_rail"), cw=st("tread_curv_wheel", "flange_curv_wheel"),
-                    cr=st("tread_curv_rail", "flange_curv_rail"))
+        src = (hi, hi, lo, lo, hi, lo)                       # per point of POINTS
+        pre = ("tread_", "flange_", "tread_", "flange_", "tread2_", "tread2_")
+
+        def st(name):
+            return np.stack([t[p + name] for t, p in zip(src, pre)], axis=-1)
+        return dict(gap=st("gap"), angle=st("angle"), radius=st("radius"), y_wheel=st("y_wheel"),
+                    y_rail=st("y_rail"), cw=st("curv_wheel"), cr=st("curv_rail"))
 
     def forces(self, y, psi, omega, idx, grid=None, fields=False):
         c, p, m = self.c, self.p, self.m
@@ -432,10 +596,10 @@ class _Evaluator:
                       np.broadcast_to((p.static_wheel_load - dQ)[:, None], (C, 2))], axis=-1)   # (C, 2, side)
         N = np.empty_like(ang)
         for sd in (0, 1):
-            sl = slice(2 * sd, 2 * sd + 2)
+            sl = SIDE_POINTS[sd]
             N[..., sl] = _share_load(Q[..., sd], g["gap"][..., sl], ang[..., sl], K[..., sl])
         hp = hertz_patch(A, B, np.maximum(N, 1.0), m.youngs_modulus, m.poisson)
-        sigma = np.where(POINT_SIDE == 0, 1.0, -1.0)                       # (4,)
+        sigma = np.where(POINT_SIDE == 0, 1.0, -1.0)                       # (N_POINTS,)
         kappa = c.curvature_wheelsets[idx][:, :, None]
         xi_x = 1.0 + sigma * self.e0 * kappa - omega[:, :, None] * rad / self.r0
         xi_y = -sigma * psi[:, :, None] / np.cos(ang)
@@ -511,7 +675,7 @@ def solve_curving(high: TableStack, low: TableStack, cases: CurvingCases, bogie:
     (mm, mrad), frame y, psi (mm, mrad), and the wheelset angular velocities (omega r0/V - 1, 1e-3);
     residuals in kN / kN m (tol).  Returns (ContactStates, u, fields) -- pass u back as ``guess`` on the
     next wear step; fields = PatchFields of all points at ``field_grid`` resolution, shape
-    (C*2*4, ...) in ContactStates order."""
+    (C*2*N_POINTS, ...) in ContactStates order (POINTS)."""
     C = cases.pair.size
     ev = _Evaluator(high, low, cases, bogie, material, geom.e0, geom.wheel_radius, grid)
     u = _initial_guess(cases, high) if guess is None else np.array(guess, float).copy()
@@ -576,9 +740,9 @@ def solve_curving(high: TableStack, low: TableStack, cases: CurvingCases, bogie:
         normal_force=N, xi_x=fo["xi_x"], xi_y=fo["xi_y"], spin=fo["phi"], a=fo["a"], b=fo["b"],
         contact_angle=ang, y_wheel=g["y_wheel"], y_rail=g["y_rail"], rolling_radius=g["radius"],
         fx=fo["fx"], fy=fy, lead=fo["lead"],
-        lateral_force_rail=np.stack([lat_r[..., :2].sum(-1), lat_r[..., 2:].sum(-1)], axis=-1),
-        vertical_force_rail=np.stack([ver_r[..., :2].sum(-1), ver_r[..., 2:].sum(-1)], axis=-1),
+        lateral_force_rail=np.stack([lat_r[..., SIDE_POINTS[0]].sum(-1), lat_r[..., SIDE_POINTS[1]].sum(-1)], axis=-1),
+        vertical_force_rail=np.stack([ver_r[..., SIDE_POINTS[0]].sum(-1), ver_r[..., SIDE_POINTS[1]].sum(-1)], axis=-1),
         shift=y, attack_angle=psi, flange_contact_shift=high.s_fc[cases.pair],
-        delta_r=g["radius"][..., 0] - g["radius"][..., 2], omega_ratio=omega,
+        delta_r=g["radius"][..., HIGH_TREAD] - g["radius"][..., LOW_TREAD], omega_ratio=omega,
         converged=resid < max(10 * tol, 1e-2), residual=resid, speed=cases.speed, friction=cases.friction)
     return states, u, fo["fields"]

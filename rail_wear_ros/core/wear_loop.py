@@ -434,24 +434,27 @@ def bogie_cases(route: Route, positions, speeds_ms, frictions, pairs, bogie: wc.
 
 
 def _strip_wear(fields, states: wc.ContactStates, model, material: WearMaterial, usfd_mode):
-    """Strip depths (m per passage) for all points, reshaped (C, 2, 4, ny) + eta, dy."""
+    """Strip depths (m per passage) for all points, reshaped (C, 2, N_POINTS, ny) + eta, dy."""
     C = states.normal_force.shape[0]
-    speed = np.repeat(states.speed, 8)
+    NP = wc.N_POINTS
+    speed = np.repeat(states.speed, 2 * NP)
     depth = strip_wear_depth(fields, speed, model=model, material=material, usfd_mode=usfd_mode)
     ny = depth.shape[-1]
     active = (states.normal_force > 50.0).reshape(-1)
     depth = np.where(active[:, None], depth, 0.0)
-    return depth.reshape(C, 2, 4, ny), fields.eta.reshape(C, 2, 4, ny), fields.dy.reshape(C, 2, 4)
+    return depth.reshape(C, 2, NP, ny), fields.eta.reshape(C, 2, NP, ny), fields.dy.reshape(C, 2, NP)
 
 
 def _kth_regimes_high_rail(fields, states: wc.ContactStates, material: WearMaterial, per_day, case_position, n_pos):
     """Where on the KTH map the high-rail wear of the first step comes from, per position:
     passage-weighted volume shares of K1..K4 and the largest element sliding velocity (m/s)."""
     C = states.normal_force.shape[0]
-    vol, vmax = kth_regime_volumes(fields, np.repeat(states.speed, 8), material)
+    NP = wc.N_POINTS
+    hi = wc.SIDE_POINTS[0]                                                      # high-rail points
+    vol, vmax = kth_regime_volumes(fields, np.repeat(states.speed, 2 * NP), material)
     active = (states.normal_force > 50.0).reshape(-1)
-    vol = np.where(active[:, None], vol, 0.0).reshape(C, 2, 4, 4)[:, :, :2].sum(axis=(1, 2))    # high-rail points
-    vmax = np.where(active, vmax, 0.0).reshape(C, 2, 4)[:, :, :2].max(axis=(1, 2))
+    vol = np.where(active[:, None], vol, 0.0).reshape(C, 2, NP, 4)[:, :, hi].sum(axis=(1, 2))
+    vmax = np.where(active, vmax, 0.0).reshape(C, 2, NP)[:, :, hi].max(axis=(1, 2))
     share = np.zeros((n_pos, 4))
     vm = np.zeros(n_pos)
     for p in range(n_pos):
@@ -590,17 +593,20 @@ def simulate_rail_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pro
             if st.model == "archard":
                 diag.update(_kth_regimes_high_rail(fields, states, st.wear_material_rail, per_day, P_, P))
         depth, eta, dy = _strip_wear(fields, states, st.model, st.wear_material_rail, st.usfd_mode)
-        # accumulate per position: high rail gets points 0, 1; low rail points 2, 3
+        # accumulate per position: each point's wear lands on the rail of its side (wc.POINT_SIDE)
         acc_h = [ProfileWear(highs[p]) for p in range(P)]
         acc_l = [ProfileWear(lows[p]) for p in range(P)]
         for p in range(P):
             surf_h, surf_l = acc_h[p].surface(), acc_l[p].surface()
+            on_side = ((acc_h[p], surf_h), (acc_l[p], surf_l))
             for w in range(W):
                 sel = np.flatnonzero((P_ == p) & (W_ == w))
                 wgt = per_day[sel]
                 for j in range(2):
-                    for k, acc, surf in ((0, acc_h[p], surf_h), (1, acc_h[p], surf_h), (2, acc_l[p], surf_l),
-                                         (3, acc_l[p], surf_l)):
+                    for k in range(wc.N_POINTS):
+                        acc, surf = on_side[wc.POINT_SIDE[k]]
+                        if not (states.normal_force[sel, j, k] > 50.0).any():
+                            continue                  # no loaded patch (e.g. no second tread point)
                         acc.add_landed("rail", states.y_rail[sel, j, k], wheel_surfaces[w], "wheel",
                                        states.y_wheel[sel, j, k], eta[sel, j, k], depth[sel, j, k], dy[sel, j, k],
                                        wgt, surface=surf)
@@ -748,9 +754,11 @@ def simulate_wheel_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pr
         depth, eta, dy = _strip_wear(fields, states, st.model, st.wear_material_wheel, st.usfd_mode)
         acc = ProfileWear(prof)
         surf = acc.surface()
-        circ = 2 * np.pi * states.rolling_radius                     # (C, 2, 4)
+        circ = 2 * np.pi * states.rolling_radius                     # (C, 2, N_POINTS)
         for j in range(2):
-            for k in range(4):
+            for k in range(wc.N_POINTS):
+                if not (states.normal_force[:, j, k] > 50.0).any():
+                    continue                                          # no loaded patch
                 # per metre travelled: strip depth per patch passage / circumference; high and low
                 # wheel each half of the curves
                 acc.add_landed("wheel", states.y_wheel[:, j, k], rail_surface, "rail", states.y_rail[:, j, k],
@@ -760,7 +768,7 @@ def simulate_wheel_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pr
             circ_cases = X_ == X - 1
             lead = states.normal_force[circ_cases, 0, :]
             init = dict(attack_angle=float(np.average(states.attack_angle[circ_cases, 0], weights=wts[circ_cases])),
-                        flange_force=float(np.average(lead[:, 1], weights=wts[circ_cases])),
+                        flange_force=float(np.average(lead[:, wc.HIGH_FLANGE], weights=wts[circ_cases])),
                         delta_r=float(np.average(states.delta_r[circ_cases, 0], weights=wts[circ_cases])),
                         rate=float(rate.max()) * 1000, states=states)
         if rate.max() <= 0:
