@@ -273,3 +273,14 @@ def test_cli_wear_smoke(tmp_path, capsys):
     assert (out / "wear_rail_fig2.png").stat().st_size > 10_000
     assert (out / "rail_high_030.0m.csv").exists() and (tmp_path / "w.rrd").stat().st_size > 1000
     assert main(["wear", "--route", str(tf), "--traffic", str(tf)]) == 2          # route file without a curve
+
+
+def test_rail_loop_stops_at_the_limit_after_the_requested_days():
+    """run_to_limit: after ``days`` the loop goes on to the limit and stops there (it ran on to
+    max_steps before)."""
+    res = wl.simulate_rail_wear(wl.Route(cant=0.015), _traffic(), WHEEL, RAIL, positions=(30.0,), days=5.0,
+                                limit=2e-5, max_steps=40, run_to_limit=True)
+    assert np.isfinite(res.days_to_limit) and res.days_to_limit >= 0
+    assert res.steps < 40
+    assert res.days[-1] >= 5.0 - 1e-9
+    assert res.gauge_corner_wear[-1].max() >= 2e-5 or res.wear_45[-1].max() >= 2e-5

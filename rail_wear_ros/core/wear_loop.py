@@ -576,6 +576,7 @@ def simulate_rail_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pro
     done_days = 0.0
     key = 0 if measure == "gauge_corner" else 1
     target_days = float(days) if days is not None else np.inf
+    past_target = False                   # the requested days are done (then: on to the limit, if asked)
     steps = 0
     while steps < max_steps:
         th, tl = tables()
@@ -654,10 +655,11 @@ def simulate_rail_wear(route: Route, traffic: Traffic, wheel: Profile, rail: Pro
             diag["groove"] = {"day": float(done_days), "step": steps, "depth": float(grooves[k]),
                               "rail": "high" if k < P else "low", "position": float(pos[k % P])}
             break
-        if done_days >= target_days - 1e-9 and (reached or not run_to_limit):
-            break
         if done_days >= target_days - 1e-9:
+            past_target = True
             target_days = np.inf          # continue to the limit so that days_to_limit is known
+        if past_target and (reached or not run_to_limit):
+            break
     H = [np.array(v) for v in zip(*hist)]
     g, w45, vl, ah, al = H
     tday = np.array(tday)
