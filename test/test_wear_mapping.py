@@ -74,3 +74,14 @@ def test_groove_depth_detects_a_groove_and_not_a_worn_gauge_face():
     grooved, _ = wl.remove_material(RAIL, acc.s, 1e-3 * np.exp(-0.5 * ((acc.s - s1) / 1.5e-3) ** 2))
     # measured against the outer rim of the groove, which lies lower on the sloping crown
     assert 3e-4 < wl.rail_groove_depth(grooved) <= 1e-3
+
+
+def test_groove_depth_ignores_a_micrometre_undercut_of_a_vertical_worn_face():
+    """A side-worn face is near-vertical; between two polyline points it can lean back by a few um
+    (z falls back by mm over 2 um of y). That is not a groove (measured: a 6.7 mm false alarm)."""
+    y = np.concatenate([np.linspace(-0.035, -0.02955, 50), [-0.029548, -0.029546], np.linspace(-0.02954, 0.035, 600)])
+    z = np.where(y < -0.02955, 0.014 + 0.2 * (-0.02955 - y), y ** 2 / 2.0 + 0.006)
+    z[50], z[51] = 0.0138, 0.0070            # down the wall, then a 2 um lean back up
+    z[y > -0.0295] = 0.006 - 0.0001 * (y[y > -0.0295] + 0.0295) / 0.0645   # crown falling toward the wall
+    p = Profile(y, z, "rail", "side-worn face with an undercut")
+    assert wl.rail_groove_depth(p) == 0.0

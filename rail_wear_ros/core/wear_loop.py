@@ -207,19 +207,31 @@ def rail_wear(new: Profile, worn: Profile, convention: str = "CN") -> RailWear:
 # ------------------------------------------------------------------------------------------
 # profile wear accumulation and update
 # ------------------------------------------------------------------------------------------
-def rail_groove_depth(profile: Profile) -> float:
+def rail_groove_depth(profile: Profile, min_width: float = 1e-3) -> float:
     """Depth (m) of the deepest groove in a rail head: how far z (down) falls back below its running
-    maximum walking outward from the crown top on either side.  A new or plausibly worn head
-    (crown, worn gauge corner, side-worn face) falls away monotonically: 0.  The quasi-static wear
-    loop can cut a groove where the wheel rides on a sharp edge of the worn head (no plastic flow,
-    contact scatter only by the smoothing); it stops there (``RailWearResult.diagnostics['groove']``)
-    instead of continuing on a shape no rail has."""
+    maximum walking outward from the crown top on either side, counted only where the fall-back
+    spans at least ``min_width`` (m) laterally -- a groove, not the micrometre undercut a near-vertical
+    worn face can show between two points of the polyline.  A new or plausibly worn head (crown,
+    worn gauge corner, side-worn face) falls away monotonically: 0.  The quasi-static wear loop can
+    cut a groove where the wheel rides on one spot of the worn head; it stops there
+    (``RailWearResult.diagnostics['groove']``) instead of continuing on a shape no rail has."""
+    y = np.asarray(profile.y, float)
     z = np.asarray(profile.z, float)
     top = int(np.argmin(z))
     out = 0.0
-    for part in (z[top::-1], z[top:]):
-        if part.size > 1:
-            out = max(out, float(np.max(np.maximum.accumulate(part) - part)))
+    for yy, part in ((y[top::-1], z[top::-1]), (y[top:], z[top:])):
+        if part.size < 2:
+            continue
+        deficit = np.maximum.accumulate(part) - part
+        inside = deficit > 1e-9
+        if not inside.any():
+            continue
+        # contiguous runs of fall-back; keep those at least min_width wide
+        edges = np.diff(np.concatenate([[0], inside.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        for i0, i1 in zip(starts, ends):
+            if abs(yy[i1 - 1] - yy[max(i0 - 1, 0)]) >= min_width:
+                out = max(out, float(deficit[i0:i1].max()))
     return out
 
 
