@@ -306,6 +306,19 @@ class PatchFields:
     slip_fraction: np.ndarray  # (P,) area fraction in slip
 
 
+def _flexibility(a, b, sx, sy, ph, shear_modulus, poisson):
+    """FASTSIM's creepage-weighted flexibility L (m/Pa) per patch (module text; shared by
+    ``fastsim_fields`` and ``fastsim_forces``)."""
+    c11, c22, c23 = kalker_c(a / b, poisson)
+    G = shear_modulus
+    c = np.sqrt(a * b)
+    L1 = 8 * a / (3 * c11 * G)
+    L2 = 8 * a / (3 * c22 * G)
+    L3 = np.pi * a * a / (4 * c * c23 * G)
+    den = np.sqrt(sx * sx + sy * sy + (c * ph) ** 2)
+    return np.where(den > 0, (np.abs(sx) * L1 + np.abs(sy) * L2 + c * np.abs(ph) * L3) / np.where(den > 0, den, 1), L1)
+
+
 def fastsim_fields(a, b, normal_force, xi_x, xi_y, spin, friction=0.3, shear_modulus=8.2e10,
                    poisson=0.28, nx=24, ny=24) -> PatchFields:
     """Kalker's simplified theory (FASTSIM) vectorised over P patches -- wear-side adapter giving the
@@ -330,14 +343,7 @@ def fastsim_fields(a, b, normal_force, xi_x, xi_y, spin, friction=0.3, shear_mod
         raise ValueError("fastsim_fields: semi-axes a, b must be > 0")
     if np.any(N < 0):
         raise ValueError("fastsim_fields: normal_force must be >= 0")
-    G = shear_modulus
-    c11, c22, c23 = kalker_c(a / b, poisson)
-    c = np.sqrt(a * b)
-    L1 = 8 * a / (3 * c11 * G)
-    L2 = 8 * a / (3 * c22 * G)
-    L3 = np.pi * a * a / (4 * c * c23 * G)
-    den = np.sqrt(sx * sx + sy * sy + (c * ph) ** 2)
-    L = np.where(den > 0, (np.abs(sx) * L1 + np.abs(sy) * L2 + c * np.abs(ph) * L3) / np.where(den > 0, den, 1), L1)
+    L = _flexibility(a, b, sx, sy, ph, shear_modulus, poisson)
 
     dy = 2 * b / ny
     eta = -b[:, None] + (np.arange(ny)[None, :] + 0.5) * dy[:, None]        # (P, ny)
@@ -437,15 +443,7 @@ def fastsim_forces(a, b, normal_force, xi_x, xi_y, spin, friction=0.3, shear_mod
                             for v in (b, normal_force, xi_x, xi_y, spin, friction))
     if np.any(a <= 0) or np.any(b <= 0):
         raise ValueError("fastsim_forces: semi-axes a, b must be > 0")
-    G = shear_modulus
-    c11, c22, c23 = kalker_c(a / b, poisson)
-    c = np.sqrt(a * b)
-    L1 = 8 * a / (3 * c11 * G)
-    L2 = 8 * a / (3 * c22 * G)
-    L3 = np.pi * a * a / (4 * c * c23 * G)
-    den = np.sqrt(sx * sx + sy * sy + (c * ph) ** 2)
-    L = np.ascontiguousarray(np.where(den > 0, (np.abs(sx) * L1 + np.abs(sy) * L2 + c * np.abs(ph) * L3)
-                                      / np.where(den > 0, den, 1), L1))
+    L = np.ascontiguousarray(_flexibility(a, b, sx, sy, ph, shear_modulus, poisson))
     fx, fy, mz = np.zeros(P), np.zeros(P), np.zeros(P)
     _forces_kernel(a, b, N, sx, sy, ph, mu, L, int(nx), int(ny), fx, fy, mz)
     return fx, fy, mz
