@@ -157,9 +157,8 @@ def _gauge_face_y_poly(p: Profile, z_target: float) -> float:
     return float(yy[k - 1] + t * (yy[k] - yy[k - 1]))
 
 
-def flange_thickness_poly(p: Profile, datum_height: float = CN_DATUM, flange_back: float = -0.070) -> float:
-    """Sd on the polyline (core.profile_measures.flange_thickness_polyline)."""
-    return flange_thickness_polyline(p, datum_height, flange_back)
+#: Sd on the polyline (robust for near-vertical worn flange faces): the profile_measures function
+flange_thickness_poly = flange_thickness_polyline
 
 
 _HEAD_WIDTH: dict = {}
