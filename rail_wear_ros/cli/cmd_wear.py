@@ -22,7 +22,8 @@ def register(subparsers) -> None:
                     "policy wheel_duty.reprofiling_policy, default minimum_cut: the translation needing the "
                     "shallowest radial cut). The JSON also gives k_scale_for_field_life (the wear-coefficient "
                     "multiplier that would put the limit at the field interval) and, for Archard/KTH, where on "
-                    "the wear map the high-rail wear comes from.")
+                    "the wear map the high-rail wear comes from. The rail loop stops early, reporting stopped_by_groove, "
+                    "if it cuts a groove into a rail head (outside its validity; docs/wear.md).")
     p.add_argument("--route", required=True, metavar="FILE", help="track YAML (config/track/r300_station.yaml): ONE curve entry on ideal standard-gauge "
                         "track (tangent -> transition -> curve); several curves, irregularities, gauge_m != 1.435 "
                         "or per-segment speeds are rejected; the route's speed_kmh is not used (the traffic file's "
